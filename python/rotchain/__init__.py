@@ -1,0 +1,14 @@
+"""rotchain: steady shapes, stability and manipulation planning of a rotating chain whose
+bottom end is fixed on the rotation axis.
+
+>>> import rotchain
+>>> q = rotchain.Chain().configuration(Lbar=10.0, Tbar=2.0, c=0.5)
+>>> q.crossings, 0 < q.h < 0.5
+(0, True)
+"""
+
+from ._core import ConvergenceError, __version__
+from .chain import PAPER_STIFFNESS, Chain
+from .configuration import Configuration, LumpedEquilibrium
+
+__all__ = ["Chain", "Configuration", "LumpedEquilibrium", "ConvergenceError", "PAPER_STIFFNESS", "__version__"]

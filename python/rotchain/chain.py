@@ -1,0 +1,192 @@
+"""The chain: forward and inverse kinematics of its steady rotation, and its lumped model."""
+
+from __future__ import annotations
+
+import operator
+
+import numpy as np
+
+from . import _core
+from .configuration import Configuration, LumpedEquilibrium
+
+#: The paper's link stiffness (N/m).
+PAPER_STIFFNESS = 8.49079e6
+
+
+def _count(name: str, value, lo: int) -> int:
+    """An integer parameter ``>= lo``, or a ValueError naming it."""
+    try:
+        n = operator.index(value)
+    except TypeError:
+        raise ValueError(f"{name} = {value!r} is not an integer") from None
+    if n < lo:
+        raise ValueError(f"{name} = {n} is outside its allowed range [{lo}, ...]")
+    return n
+
+
+class Chain:
+    """A chain rotating about the vertical axis with one end fixed on it.
+
+    Parameters
+    ----------
+    length : float
+        Chain length ``L`` (m).
+    density : float
+        Linear density ``mu`` (kg/m).
+    diameter : float
+        Diameter ``d`` (m), for the aerodynamic forces.
+    g : float
+        Gravitational acceleration (m/s^2).
+    fixed_end : {"bottom", "top"}
+        ``"bottom"``: the bottom end is fixed (drill strings, the paper). ``"top"``: the top
+        end is fixed and gravity pulls away from it (ring spinning); heights are then
+        measured downwards from the fixed end and configurations need ``Tbar > Lbar``.
+
+    The defaults are the paper's chain.
+
+    Examples
+    --------
+    >>> chain = Chain()
+    >>> q = chain.configuration(Lbar=17.0, Tbar=0.3, c=0.4)
+    >>> round(q.omega, 3), q.crossings, q.lobes
+    (18.265, 1, 2)
+    >>> [round(x, 6) for x in q.controls] == [round(abs(q.r), 6), round(q.omega, 6), round(q.h, 6)]
+    True
+    """
+
+    def __init__(self, length=0.5, density=0.0554054, diameter=0.002, g=9.81, fixed_end="bottom"):
+        self._core = _core.Chain(float(length), float(density), float(diameter), float(g), str(fixed_end))
+        self.length = float(length)
+        self.density = float(density)
+        self.diameter = float(diameter)
+        self.g = float(g)
+        self.fixed_end = str(fixed_end)
+
+    def __repr__(self) -> str:
+        return (
+            f"Chain(length={self.length}, density={self.density}, diameter={self.diameter}, "
+            f"g={self.g}, fixed_end={self.fixed_end!r})"
+        )
+
+    def Lbar(self, omega: float) -> float:
+        """``L omega^2 / g`` for a rotation speed ``omega`` (rad/s)."""
+        if not (np.isfinite(omega) and omega > 0):
+            raise ValueError(f"omega = {omega} is outside its allowed range (0, inf)")
+        return self.length * omega**2 / self.g
+
+    def configuration(self, Lbar, Tbar, c, n_points=201, rtol=1e-10, atol=1e-12) -> Configuration:
+        """The steady configuration at the cube point ``(Lbar, Tbar, c)``.
+
+        The shape is integrated from the fixed end with adaptive Dormand–Prince 5(4) steps
+        (relative tolerance ``rtol``, absolute ``atol``) and sampled at ``n_points``
+        equally spaced arclengths from its dense output.
+
+        Raises ``ValueError`` for a point outside the cube (``Lbar > 0``, ``Tbar > 0``,
+        ``0 < c < 1``; ``Tbar > Lbar`` with the top end fixed) and
+        ``rotchain.ConvergenceError`` if the integration fails.
+        """
+        n = _count("n_points", n_points, 2)
+        d = self._core.configuration(float(Lbar), float(Tbar), float(c), n, float(rtol), float(atol))
+        return Configuration(Lbar=float(Lbar), Tbar=float(Tbar), c=float(c), **d)
+
+    def forward(self, Lbar, Tbar, c, rtol=1e-10, atol=1e-12, threads=None) -> dict[str, np.ndarray]:
+        """The forward map on arrays, in parallel and without the GIL.
+
+        ``Lbar``, ``Tbar`` and ``c`` broadcast against each other. Returns a dict of arrays
+        of the broadcast shape: ``r`` (m, signed), ``omega`` (rad/s), ``h`` (m), ``T`` (N),
+        ``crossings``, ``lobes`` (integers) and ``max_tension`` (N). ``threads`` sets the
+        number of worker threads (default: all cores).
+
+        >>> out = Chain().forward([5.0, 17.0], 0.3, [[0.2], [0.4]])
+        >>> out["r"].shape, out["crossings"].tolist()
+        ((2, 2), [[0, 1], [0, 1]])
+        """
+        try:
+            arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c)))
+        except ValueError:
+            shapes = ", ".join(str(np.shape(a)) for a in (Lbar, Tbar, c))
+            raise ValueError(f"Lbar, Tbar, c do not broadcast together: shapes {shapes}") from None
+        shape = arrays[0].shape
+        flat = [np.ascontiguousarray(a).ravel() for a in arrays]
+        if threads is not None:
+            threads = _count("threads", threads, 1)
+        out = self._core.forward(*flat, float(rtol), float(atol), threads)
+        return {k: v.reshape(shape) for k, v in out.items()}
+
+    def shoot(self, r, omega, c, Tbar_min=1e-3, Tbar_max=21.0, n_scan=240, n_points=201, rtol=1e-10, atol=1e-12):
+        """The paper's shooting method: every configuration with signed attachment radius
+        ``r`` (m) at rotation speed ``omega`` (rad/s) and bottom slope ``c``, with ``Tbar``
+        in ``[Tbar_min, Tbar_max]``, sorted by ``Tbar``.
+
+        ``Tbar`` is scanned on ``n_scan`` geometric grid points; sign changes and interior
+        extrema of the miss distance bracket the roots, which Newton's method polishes.
+
+        >>> chain = Chain()
+        >>> q = chain.configuration(10.0, 2.0, 0.5)
+        >>> any(abs(p.Tbar - 2.0) < 1e-8 for p in chain.shoot(q.r, q.omega, 0.5))
+        True
+        """
+        n = _count("n_scan", n_scan, 3)
+        lbar, roots = self._core.shoot(
+            float(r), float(omega), float(c), float(Tbar_min), float(Tbar_max), n, float(rtol), float(atol)
+        )
+        return [self.configuration(lbar, t, c, n_points, rtol, atol) for t in roots]
+
+    def solve_controls(
+        self,
+        r,
+        omega,
+        h,
+        Tbar_min=1e-3,
+        Tbar_max=21.0,
+        c_min=1e-3,
+        c_max=0.999,
+        grid=(64, 48),
+        n_points=201,
+        rtol=1e-10,
+        atol=1e-12,
+    ):
+        """Inverse kinematics: every configuration in the box
+        ``[Tbar_min, Tbar_max] x [c_min, c_max]`` that the robot controls produce: the top
+        end at radius ``abs(r)`` (m) and height ``h`` (m), turning at ``omega`` (rad/s).
+
+        Configurations on either side of the axis (signed ``r`` of both signs) are
+        returned, sorted by ``Tbar`` then ``c``. ``grid = (n_Tbar, n_c)`` is the scan that
+        finds candidates for Newton's method; finer finds roots closer together.
+
+        >>> chain = Chain()
+        >>> q = chain.configuration(17.0, 0.3, 0.4)
+        >>> sols = chain.solve_controls(*q.controls)
+        >>> any(abs(p.Tbar - 0.3) < 1e-8 and abs(p.c - 0.4) < 1e-8 for p in sols)
+        True
+        """
+        try:
+            n_t, n_c = grid
+        except (TypeError, ValueError):
+            raise ValueError(f"grid = {grid!r} is not a pair (n_Tbar, n_c)") from None
+        pts = self._core.solve_controls(
+            float(r),
+            float(omega),
+            float(h),
+            float(Tbar_min),
+            float(Tbar_max),
+            float(c_min),
+            float(c_max),
+            _count("grid[0]", n_t, 3),
+            _count("grid[1]", n_c, 3),
+            float(rtol),
+            float(atol),
+        )
+        return [self.configuration(l, t, cc, n_points, rtol, atol) for l, t, cc in pts]
+
+    def lumped(self, Lbar, Tbar, c, links=10, stiffness=PAPER_STIFFNESS) -> LumpedEquilibrium:
+        """The drag-free equilibrium of the ``links``-link lumped model (interior node mass
+        ``mu L / links``, link stiffness ``stiffness`` in N/m) at ``(Lbar, Tbar, c)``.
+
+        >>> eq = Chain().lumped(17.0, 0.3, 0.4, links=20)
+        >>> eq.positions.shape, eq.residual < 1e-9
+        ((21, 3), True)
+        """
+        n = _count("links", links, 2)
+        d = self._core.lumped(float(Lbar), float(Tbar), float(c), n, float(stiffness))
+        return LumpedEquilibrium(**d)

@@ -1,0 +1,123 @@
+"""Result objects: a steady configuration of the continuous chain, and the lumped equilibrium."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Configuration:
+    """A steady rotating configuration of the continuous chain.
+
+    The cube coordinates ``(Lbar, Tbar, c)`` fix it; everything else follows from the
+    forward map. Units are SI.
+
+    Attributes
+    ----------
+    Lbar, Tbar, c : float
+        ``L omega^2 / g``, ``T omega^2 / (mu g^2)`` and ``rho'(0)`` (dimensionless).
+    omega : float
+        Rotation speed (rad/s).
+    T : float
+        Vertical force at the fixed end (N).
+    r : float
+        Signed attachment radius (m); negative when the top end is across the axis from
+        where the chain leaves the fixed end. The robot holds the top at ``abs(r)``.
+    h : float
+        Height of the top end above the fixed end (m); with the top end fixed, its depth
+        below it.
+    crossings : int
+        Sign changes of ``rho`` on ``(0, L]``: how often the chain crosses the axis (the
+        paper's mode number).
+    lobes : int
+        Sign changes of ``rho'`` on ``(0, L)``: half-waves (one bow: 1, an S: 2).
+    max_tension : float
+        Largest tension along the chain (N).
+    s, rho, z, tension : numpy.ndarray
+        Arclength from the fixed end (m), signed distance to the axis in the rotating plane
+        (m), height above the fixed end (m) and tension (N) at equally spaced samples.
+    """
+
+    Lbar: float
+    Tbar: float
+    c: float
+    omega: float
+    T: float
+    r: float
+    h: float
+    crossings: int
+    lobes: int
+    max_tension: float
+    s: np.ndarray
+    rho: np.ndarray
+    z: np.ndarray
+    tension: np.ndarray
+
+    @property
+    def controls(self) -> tuple[float, float, float]:
+        """The robot's controls ``(abs(r), omega, h)`` in (m, rad/s, m)."""
+        return abs(self.r), self.omega, self.h
+
+    def __repr__(self) -> str:
+        return (
+            f"Configuration(Lbar={self.Lbar:.6g}, Tbar={self.Tbar:.6g}, c={self.c:.6g}: "
+            f"omega={self.omega:.6g} rad/s, r={self.r:.6g} m, h={self.h:.6g} m, "
+            f"T={self.T:.6g} N, crossings={self.crossings}, lobes={self.lobes})"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class LumpedEquilibrium:
+    """The drag-free equilibrium of the lumped-mass chain, in the rotating frame.
+
+    Attributes
+    ----------
+    positions : numpy.ndarray, shape (links + 1, 3)
+        Node positions (m); node 0 is the fixed end at the origin, node ``links`` the top.
+    tensions : numpy.ndarray, shape (links,)
+        Link tensions (N), link ``i`` joining nodes ``i - 1`` and ``i``.
+    mass : float
+        Interior node mass ``mu L / links`` (kg).
+    rest_length : float
+        Rest length of a link ``L / links`` (m).
+    omega : float
+        Rotation speed (rad/s).
+    residual : float
+        Largest net static force on an interior node, relative to its weight (round-off
+        level, about 1e-12, for an exact equilibrium).
+    """
+
+    positions: np.ndarray
+    tensions: np.ndarray
+    mass: float
+    rest_length: float
+    omega: float
+    residual: float
+
+    @property
+    def links(self) -> int:
+        """Number of links ``N``."""
+        return len(self.tensions)
+
+    @property
+    def top(self) -> np.ndarray:
+        """Position of the top node (m)."""
+        return self.positions[-1]
+
+    @property
+    def r(self) -> float:
+        """Discrete signed attachment radius (m)."""
+        return float(self.positions[-1, 0])
+
+    @property
+    def h(self) -> float:
+        """Discrete height of the top node (m)."""
+        return float(self.positions[-1, 2])
+
+    def __repr__(self) -> str:
+        return (
+            f"LumpedEquilibrium(links={self.links}, r={self.r:.6g} m, h={self.h:.6g} m, "
+            f"residual={self.residual:.1e})"
+        )

@@ -1,0 +1,31 @@
+//! # rotchain
+//!
+//! Steady shapes, stability and manipulation planning of a chain rotating about a vertical
+//! axis with its bottom end fixed on that axis. Symbols and conventions follow the
+//! project's model page (`MODEL.md`): the configuration cube `(Lbar, Tbar, c)`, the
+//! controls `(r, omega, h)`.
+//!
+//! ```
+//! use rotchain::{Chain, Tolerance};
+//! let chain = Chain::default(); // the paper's 0.5 m chain
+//! let p = chain.point(17.0, 0.3, 0.4).unwrap();
+//! let q = chain.forward(&p, &Tolerance::default()).unwrap();
+//! assert!(q.h > 0.0 && q.h < chain.length);
+//! ```
+
+pub mod chain;
+pub mod error;
+pub mod grid;
+pub mod inverse;
+pub mod lumped;
+pub mod ode;
+pub mod shape;
+pub mod shooting;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use chain::{Chain, Controls};
+pub use error::{Error, Result};
+pub use ode::Tolerance;
+pub use shape::{FixedEnd, Point};

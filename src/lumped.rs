@@ -1,0 +1,158 @@
+//! The exact equilibrium of the lumped-mass chain (MODEL.md section 3), drag-free.
+//!
+//! `N` links of rest length `l0 = L / N` and stiffness `k`; interior nodes of mass
+//! `m = mu L / N`. The link tensions follow by an exact recursion from the fixed end, so
+//! the force balance holds to round-off; the tensions are kept (not recomputed from the
+//! tiny stretches, which would lose eight digits).
+
+use crate::chain::Chain;
+use crate::error::{check_count, check_open, Error, Result};
+use crate::shape::Point;
+use nalgebra::Vector3;
+
+/// The paper's link stiffness, N/m.
+pub const PAPER_STIFFNESS: f64 = 8.49079e6;
+
+/// Largest number of links accepted.
+pub const MAX_LINKS: usize = 100_000;
+
+/// A lumped chain in rotational equilibrium, in the rotating frame (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equilibrium {
+    /// Node positions `x_0 .. x_N` (m); `x_0` is the fixed end at the origin.
+    pub positions: Vec<Vector3<f64>>,
+    /// Tension vectors `F_1 .. F_N` of the links (N), link `i` from node `i-1` to `i`.
+    pub forces: Vec<Vector3<f64>>,
+    /// Interior node mass `m` (kg).
+    pub mass: f64,
+    /// Rest length of a link `l0` (m).
+    pub rest_length: f64,
+    /// Link stiffness `k` (N/m).
+    pub stiffness: f64,
+    /// Rotation speed `omega` (rad/s).
+    pub omega: f64,
+}
+
+impl Equilibrium {
+    /// Number of links `N`.
+    pub fn links(&self) -> usize {
+        self.forces.len()
+    }
+
+    /// Tension magnitudes `|F_i|` (N).
+    pub fn tensions(&self) -> Vec<f64> {
+        self.forces.iter().map(|f| f.norm()).collect()
+    }
+
+    /// The top node `x_N`: the discrete controls are its signed `x` (r) and its `z` (h).
+    pub fn top(&self) -> Vector3<f64> {
+        self.positions[self.links()]
+    }
+
+    /// Largest net static force on an interior node, computed from the positions and the
+    /// link tensions, relative to the node weight `m g`.
+    pub fn residual(&self, chain: &Chain) -> f64 {
+        let sigma = chain.fixed_end.sigma();
+        let w = self.mass * chain.g;
+        let t = self.tensions();
+        let dir = |i: usize| (self.positions[i] - self.positions[i - 1]).normalize();
+        (1..self.links())
+            .map(|i| {
+                let x = self.positions[i];
+                let centrifugal = Vector3::new(x[0], x[1], 0.0) * (self.mass * self.omega * self.omega);
+                let net = dir(i + 1) * t[i] - dir(i) * t[i - 1] - Vector3::z() * (sigma * w) + centrifugal;
+                net.norm() / w
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The drag-free equilibrium of the `links`-link chain at the cube point `p`.
+pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64) -> Result<Equilibrium> {
+    check_count("links", links, 2, MAX_LINKS)?;
+    check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
+    let n = links as f64;
+    let omega = chain.omega(p.lbar);
+    let mass = chain.density * chain.length / n;
+    let l0 = chain.length / n;
+    let t = p.tbar * chain.force_scale(p.lbar);
+    let sigma = chain.fixed_end.sigma();
+    let weight = Vector3::z() * (sigma * mass * chain.g);
+    // Half a node weight in the first link makes the scheme second order in 1/N.
+    let mut f = Vector3::new(t * p.c / (1.0 - p.c * p.c).sqrt(), 0.0, t) + weight * 0.5;
+    let mut x = Vector3::zeros();
+    let mut positions = Vec::with_capacity(links + 1);
+    let mut forces = Vec::with_capacity(links);
+    positions.push(x);
+    for i in 1..=links {
+        let tension = f.norm();
+        if !(tension > 0.0 && tension.is_finite()) {
+            return Err(Error::NotConverged(format!("link {i} of the lumped chain is slack at (Lbar, Tbar, c) = ({}, {}, {})", p.lbar, p.tbar, p.c)));
+        }
+        x += f * ((l0 + tension / stiffness) / tension);
+        positions.push(x);
+        forces.push(f);
+        f += weight - Vector3::new(x[0], x[1], 0.0) * (mass * omega * omega);
+    }
+    Ok(Equilibrium { positions, forces, mass, rest_length: l0, stiffness, omega })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ode::Tolerance;
+    use crate::shape::FixedEnd;
+
+    const CASES: [(f64, f64, f64); 4] = [(3.0, 1.0, 0.3), (10.0, 2.0, 0.5), (17.0, 5.0, 0.2), (25.0, 8.0, 0.8)];
+
+    #[test]
+    fn force_balance_holds_to_round_off() {
+        let ch = Chain::default();
+        for &(l, t, c) in &CASES {
+            for &n in &[2, 10, 80, 400] {
+                let eq = equilibrium(&ch, &ch.point(l, t, c).unwrap(), n, PAPER_STIFFNESS).unwrap();
+                assert!(eq.residual(&ch) < 1e-9, "N = {n}: residual {}", eq.residual(&ch));
+                assert_eq!(eq.positions.len(), n + 1);
+            }
+        }
+    }
+
+    #[test]
+    fn top_converges_to_the_continuous_end_at_second_order() {
+        let ch = Chain::default();
+        let tol = Tolerance::new(1e-12, 1e-14).unwrap();
+        for &(l, t, c) in &CASES {
+            let p = ch.point(l, t, c).unwrap();
+            let exact = ch.forward(&p, &tol).unwrap();
+            // A stiff link stretches ~1e-8; make it stiffer still so that only the
+            // discretisation error is measured.
+            let err = |n: usize| {
+                let top = equilibrium(&ch, &p, n, 1e14).unwrap().top();
+                (top[0] - exact.r).hypot(top[2] - exact.h)
+            };
+            let errors: Vec<f64> = [20, 40, 80, 160].iter().map(|&n| err(n)).collect();
+            for w in errors.windows(2) {
+                let ratio = w[0] / w[1];
+                assert!((3.5..4.6).contains(&ratio), "({l}, {t}, {c}): ratios from {errors:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn reversed_gravity_balances_too() {
+        let ch = Chain { fixed_end: FixedEnd::Top, ..Chain::default() };
+        let eq = equilibrium(&ch, &ch.point(2.0, 3.0, 0.4).unwrap(), 50, PAPER_STIFFNESS).unwrap();
+        assert!(eq.residual(&ch) < 1e-9);
+        let t = eq.tensions();
+        assert!(t[49] < t[0], "tension falls away from the fixed end");
+    }
+
+    #[test]
+    fn rejects_bad_links_and_stiffness() {
+        let ch = Chain::default();
+        let p = ch.point(3.0, 1.0, 0.3).unwrap();
+        assert!(equilibrium(&ch, &p, 1, PAPER_STIFFNESS).unwrap_err().to_string().contains("links"));
+        assert!(equilibrium(&ch, &p, 10, 0.0).unwrap_err().to_string().contains("stiffness"));
+        assert!(equilibrium(&ch, &p, 10, f64::INFINITY).is_err());
+    }
+}

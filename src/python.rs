@@ -1,0 +1,231 @@
+//! The extension module `rotchain._core`: thin bindings that the Python package wraps.
+//!
+//! Every entry point releases the GIL while Rust computes, turns [`Error`] into
+//! `ValueError` (bad input) or `rotchain.ConvergenceError` (a solver gave up), and catches
+//! panics so that none crosses into Python. Arrays come back as numpy arrays that own the
+//! Rust buffers (no copy).
+
+use crate::chain::{Chain, Controls};
+use crate::error::{Error, Result};
+use crate::inverse::{solve_controls, Search};
+use crate::lumped::equilibrium;
+use crate::ode::Tolerance;
+use crate::shape::{profile, FixedEnd, Point};
+use crate::shooting::{shoot, Scan};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+pyo3::create_exception!(
+    _core,
+    ConvergenceError,
+    PyRuntimeError,
+    "A numerical method of rotchain did not converge; the message says which and where."
+);
+
+fn to_py(e: Error) -> PyErr {
+    match e {
+        Error::InvalidParameter { .. } => PyValueError::new_err(e.to_string()),
+        Error::NotConverged(_) => ConvergenceError::new_err(e.to_string()),
+    }
+}
+
+/// Runs `f` without the GIL; errors become Python exceptions and a panic a RuntimeError.
+fn compute<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T> + Send) -> PyResult<T> {
+    match py.detach(|| catch_unwind(AssertUnwindSafe(f))) {
+        Ok(r) => r.map_err(to_py),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(PyRuntimeError::new_err(format!("internal error in rotchain (please report): {what}")))
+        }
+    }
+}
+
+/// Runs `f` on a rayon pool of `threads` threads (`None`: the global pool).
+fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    match threads {
+        None => f(),
+        Some(n) => {
+            crate::error::check_count("threads", n, 1, 4096)?;
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Error::NotConverged(format!("could not start {n} threads: {e}")))?;
+            pool.install(f)
+        }
+    }
+}
+
+fn fixed_end(name: &str) -> PyResult<FixedEnd> {
+    match name {
+        "bottom" => Ok(FixedEnd::Bottom),
+        "top" => Ok(FixedEnd::Top),
+        other => Err(PyValueError::new_err(format!("fixed_end = {other:?} is not one of 'bottom', 'top'"))),
+    }
+}
+
+/// The Rust side of `rotchain.Chain`.
+#[pyclass(name = "Chain", module = "rotchain._core", frozen)]
+struct PyChain {
+    inner: Chain,
+}
+
+#[pymethods]
+impl PyChain {
+    #[new]
+    fn new(length: f64, density: f64, diameter: f64, g: f64, fixed_end: &str) -> PyResult<Self> {
+        let end = self::fixed_end(fixed_end)?;
+        Ok(PyChain { inner: Chain::new(length, density, diameter, g, end).map_err(to_py)? })
+    }
+
+    /// Forward map over three equally long 1-D arrays; a dict of arrays.
+    #[pyo3(signature = (lbar, tbar, c, rtol, atol, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn forward<'py>(
+        &self,
+        py: Python<'py>,
+        lbar: PyReadonlyArray1<'py, f64>,
+        tbar: PyReadonlyArray1<'py, f64>,
+        c: PyReadonlyArray1<'py, f64>,
+        rtol: f64,
+        atol: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (l, t, cc) = (lbar.as_slice()?, tbar.as_slice()?, c.as_slice()?);
+        let chain = self.inner;
+        let out: Vec<Controls> = compute(py, || {
+            let tol = Tolerance::new(rtol, atol)?;
+            on_threads(threads, || chain.forward_many(l, t, cc, &tol))
+        })?;
+        let d = PyDict::new(py);
+        let col = |f: fn(&Controls) -> f64| out.iter().map(f).collect::<Vec<f64>>().into_pyarray(py);
+        d.set_item("r", col(|q| q.r))?;
+        d.set_item("omega", col(|q| q.omega))?;
+        d.set_item("h", col(|q| q.h))?;
+        d.set_item("T", col(|q| q.t))?;
+        d.set_item("max_tension", col(|q| q.max_tension))?;
+        let count = |f: fn(&Controls) -> u32| out.iter().map(|q| f(q) as i64).collect::<Vec<i64>>().into_pyarray(py);
+        d.set_item("crossings", count(|q| q.crossings))?;
+        d.set_item("lobes", count(|q| q.lobes))?;
+        Ok(d)
+    }
+
+    /// One configuration with its shape sampled at `n_points` arclengths; a dict.
+    fn configuration<'py>(
+        &self,
+        py: Python<'py>,
+        lbar: f64,
+        tbar: f64,
+        c: f64,
+        n_points: usize,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let chain = self.inner;
+        let (p, prof) = compute(py, || {
+            let p = chain.point(lbar, tbar, c)?;
+            Ok((p, profile(chain.fixed_end, &p, n_points, &Tolerance::new(rtol, atol)?)?))
+        })?;
+        let q = chain.controls(&p, &prof.summary);
+        let (ls, fs) = (chain.length_scale(lbar), chain.force_scale(lbar));
+        let scaled = |v: Vec<f64>, k: f64| v.into_iter().map(|x| x * k).collect::<Vec<f64>>().into_pyarray(py);
+        let d = PyDict::new(py);
+        d.set_item("omega", q.omega)?;
+        d.set_item("T", q.t)?;
+        d.set_item("r", q.r)?;
+        d.set_item("h", q.h)?;
+        d.set_item("crossings", q.crossings)?;
+        d.set_item("lobes", q.lobes)?;
+        d.set_item("max_tension", q.max_tension)?;
+        d.set_item("s", scaled(prof.s, ls))?;
+        d.set_item("rho", scaled(prof.rho, ls))?;
+        d.set_item("z", scaled(prof.z, ls))?;
+        d.set_item("tension", scaled(prof.tension, fs))?;
+        Ok(d)
+    }
+
+    /// Every `Tbar` with attachment radius `r` at `omega` and bottom slope `c`.
+    #[allow(clippy::too_many_arguments)]
+    fn shoot(
+        &self,
+        py: Python<'_>,
+        r: f64,
+        omega: f64,
+        c: f64,
+        tbar_min: f64,
+        tbar_max: f64,
+        n_scan: usize,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<(f64, Vec<f64>)> {
+        let chain = self.inner;
+        compute(py, || {
+            let lbar = chain.lbar(omega)?;
+            let target = crate::error::check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)? / chain.length_scale(lbar);
+            let scan = Scan { tbar_min, tbar_max, n_scan };
+            Ok((lbar, shoot(chain.fixed_end, lbar, target, c, &scan, &Tolerance::new(rtol, atol)?)?))
+        })
+    }
+
+    /// Every `(Lbar, Tbar, c)` in the search box produced by the controls `(r, omega, h)`.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_controls(
+        &self,
+        py: Python<'_>,
+        r: f64,
+        omega: f64,
+        h: f64,
+        tbar_min: f64,
+        tbar_max: f64,
+        c_min: f64,
+        c_max: f64,
+        n_tbar: usize,
+        n_c: usize,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<Vec<(f64, f64, f64)>> {
+        let chain = self.inner;
+        compute(py, || {
+            let lbar = chain.lbar(omega)?;
+            crate::error::check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)?;
+            crate::error::check_open("h", h, f64::NEG_INFINITY, f64::INFINITY)?;
+            let ls = chain.length_scale(lbar);
+            let search = Search { tbar_min, tbar_max, c_min, c_max, n_tbar, n_c };
+            let pts = solve_controls(chain.fixed_end, lbar, r / ls, h / ls, &search, &Tolerance::new(rtol, atol)?)?;
+            Ok(pts.into_iter().map(|p: Point| (p.lbar, p.tbar, p.c)).collect())
+        })
+    }
+
+    /// The drag-free lumped equilibrium; a dict with positions `(N+1, 3)` and tensions `(N,)`.
+    fn lumped<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64) -> PyResult<Bound<'py, PyDict>> {
+        let chain = self.inner;
+        let eq = compute(py, || equilibrium(&chain, &chain.point(lbar, tbar, c)?, links, stiffness))?;
+        let residual = eq.residual(&chain);
+        let flat: Vec<f64> = eq.positions.iter().flat_map(|x| [x[0], x[1], x[2]]).collect();
+        let positions = Array2::from_shape_vec((eq.positions.len(), 3), flat)
+            .map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
+        let d = PyDict::new(py);
+        d.set_item("positions", positions.into_pyarray(py))?;
+        d.set_item("tensions", eq.tensions().into_pyarray(py))?;
+        d.set_item("mass", eq.mass)?;
+        d.set_item("rest_length", eq.rest_length)?;
+        d.set_item("omega", eq.omega)?;
+        d.set_item("residual", residual)?;
+        Ok(d)
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyChain>()?;
+    m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
