@@ -6,9 +6,12 @@
 //! `z_bar(Lbar; Tbar, c) = h omega^2/g` are solved for `(Tbar, c)`. The residual and its
 //! Jacobian (variational equations) are tabulated on a grid, geometric in `Tbar` and
 //! arcsine-spaced in `c`; every cell whose corner values, widened by the gradient across
-//! the cell, bracket zero in both components is a candidate, and damped Newton runs from
-//! its centre, and from four inner points where the residual's winding number round the
-//! cell is zero (so that the two close roots of a fold in one cell are both found). Roots are kept when the residual is at round-off level, then deduplicated.
+//! the cell, bracket zero in both components is a candidate. A trust-region Newton method
+//! (Powell's dogleg; Nocedal & Wright, *Numerical Optimization*, 4.1) runs from its centre,
+//! and from four inner points where the residual's winding number round the cell is zero
+//! (so that the two close roots of a fold in one cell are both found). Roots are kept when
+//! the residual is at the integration's noise level, polished with a tighter integration,
+//! and deduplicated.
 
 use crate::error::{check_count, check_open, Result};
 use crate::grid::{arcsine, c_range, geometric, tbar_range};
@@ -117,46 +120,79 @@ impl Problem {
         Ok(out)
     }
 
-    /// Damped Newton from `(t, c)`, kept on the `leash` box (the iterates of a start that
-    /// heads for another cell's root are abandoned: that cell has its own start); `Some`
-    /// root, or `None`.
-    fn newton(&self, mut t: f64, mut c: f64, sign: f64, leash: Leash) -> Result<Option<(f64, f64)>> {
+    /// Powell's dogleg trust-region method from `(t, c)`, in the variables
+    /// `(ln Tbar, asin c)` in which the scan grid is uniform, kept on the `leash` box (a
+    /// start that heads for another cell's root is abandoned: that cell has its own start).
+    /// Plain Newton is not enough: where the top end is near the axis, `h` hardly depends
+    /// on `(Tbar, c)` and the Newton step points far off; the trust region then falls back
+    /// on steepest descent. `radius` is the initial trust radius. `Some` root, or `None`.
+    fn solve(&self, t: f64, c: f64, sign: f64, leash: Leash, radius: f64) -> Result<Option<(f64, f64)>> {
+        let (mut x, mut y) = (t.ln(), c.asin());
         let mut s = self.eval(t, c)?;
         let mut r = self.residual(&s, sign);
-        for _ in 0..60 {
-            let (a, b, cc, d) = (s.drho_dtbar, s.drho_dc, s.dz_dtbar, s.dz_dc);
-            let det = a * d - b * cc;
-            if det == 0.0 || !det.is_finite() {
-                return Ok(None);
+        let mut delta = radius;
+        for _ in 0..200 {
+            let tt = x.exp();
+            // Jacobian in the scaled variables.
+            let j = [[s.drho_dtbar * tt, s.drho_dc * y.cos()], [s.dz_dtbar * tt, s.dz_dc * y.cos()]];
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            let g = [j[0][0] * r[0] + j[1][0] * r[1], j[0][1] * r[0] + j[1][1] * r[1]];
+            let jg = [j[0][0] * g[0] + j[0][1] * g[1], j[1][0] * g[0] + j[1][1] * g[1]];
+            let gn = g[0].hypot(g[1]);
+            let jgn2 = jg[0] * jg[0] + jg[1] * jg[1];
+            if gn == 0.0 || jgn2 == 0.0 || !gn.is_finite() {
+                break;
             }
-            let dt = -(d * r[0] - b * r[1]) / det;
-            let dc = -(-cc * r[0] + a * r[1]) / det;
-            // Shrink the step until it stays inside the box and lowers the residual.
-            let mut lam = 1.0;
-            let mut next = None;
-            for _ in 0..16 {
-                let (tn, cn) = (t + lam * dt, c + lam * dc);
-                if tn > leash.0 .0 && tn < leash.0 .1 && cn > leash.1 .0 && cn < leash.1 .1 {
-                    let sn = self.eval(tn, cn)?;
-                    let rn = self.residual(&sn, sign);
-                    if self.norm(&rn) < self.norm(&r) {
-                        next = Some((tn, cn, sn, rn));
-                        break;
-                    }
-                }
-                lam *= 0.5;
-            }
-            let Some((tn, cn, sn, rn)) = next else {
-                // No step lowers the residual: at a root (noise floor) or stuck.
-                return Ok((self.norm(&r) <= accept(&self.tol)).then_some((t, c)));
+            let cauchy = [-g[0] * gn * gn / jgn2, -g[1] * gn * gn / jgn2];
+            let newton = if det != 0.0 && det.is_finite() {
+                Some([-(j[1][1] * r[0] - j[0][1] * r[1]) / det, -(-j[1][0] * r[0] + j[0][0] * r[1]) / det])
+            } else {
+                None
             };
-            let small = (tn - t).abs() <= 1e-13 * t && (cn - c).abs() <= 1e-13;
-            (t, c, s, r) = (tn, cn, sn, rn);
-            if small || self.norm(&r) <= 1e-3 * accept(&self.tol) {
-                return Ok((self.norm(&r) <= accept(&self.tol)).then_some((t, c)));
+            let len = |p: [f64; 2]| p[0].hypot(p[1]);
+            let step = match newton {
+                Some(pn) if len(pn) <= delta => pn,
+                _ if len(cauchy) >= delta => [-g[0] / gn * delta, -g[1] / gn * delta],
+                Some(pn) => {
+                    // The point on the segment from the Cauchy point to the Newton point at
+                    // distance delta.
+                    let d = [pn[0] - cauchy[0], pn[1] - cauchy[1]];
+                    let (a2, b2, c2) = (d[0] * d[0] + d[1] * d[1], 2.0 * (cauchy[0] * d[0] + cauchy[1] * d[1]), len(cauchy).powi(2) - delta * delta);
+                    let tau = (-b2 + (b2 * b2 - 4.0 * a2 * c2).max(0.0).sqrt()) / (2.0 * a2);
+                    [cauchy[0] + tau * d[0], cauchy[1] + tau * d[1]]
+                }
+                None => cauchy,
+            };
+            let (tn, cn) = ((x + step[0]).exp(), (y + step[1]).sin());
+            let on_leash = tn > leash.0 .0 && tn < leash.0 .1 && cn > leash.1 .0 && cn < leash.1 .1 && y + step[1] < std::f64::consts::FRAC_PI_2;
+            if !on_leash {
+                delta = 0.25 * len(step);
+                if delta < 1e-15 {
+                    break;
+                }
+                continue;
+            }
+            let sn = self.eval(tn, cn)?;
+            let rn = self.residual(&sn, sign);
+            let m2 = |v: [f64; 2]| v[0] * v[0] + v[1] * v[1];
+            let predicted = m2(r) - m2([r[0] + j[0][0] * step[0] + j[0][1] * step[1], r[1] + j[1][0] * step[0] + j[1][1] * step[1]]);
+            let ratio = (m2(r) - m2(rn)) / predicted;
+            if ratio > 0.0 && m2(rn) < m2(r) {
+                (x, y, s, r) = (x + step[0], y + step[1], sn, rn);
+                if self.norm(&r) <= 1e-3 * accept(&self.tol) || len(step) <= 1e-14 {
+                    break;
+                }
+            }
+            if !(ratio > 0.25) {
+                delta = 0.25 * len(step);
+            } else if ratio > 0.75 && len(step) >= 0.99 * delta {
+                delta *= 2.0;
+            }
+            if delta < 1e-15 {
+                break;
             }
         }
-        Ok((self.norm(&r) <= accept(&self.tol)).then_some((t, c)))
+        Ok((self.norm(&r) <= accept(&self.tol)).then_some((x.exp(), y.sin())))
     }
 }
 
@@ -185,6 +221,8 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
         .into_par_iter()
         .map(|k| pb.eval(ts[k / cs.len()], cs[k % cs.len()]))
         .collect::<Result<_>>()?;
+    // Initial trust radius: half a grid cell in the scaled variables.
+    let cell = 0.5 * ((box_t.1 / box_t.0).ln() / (ts.len() - 1) as f64).min((box_c.1.asin() - box_c.0.asin()) / (cs.len() - 1) as f64);
     let node = |i: usize, j: usize| &nodes[i * cs.len() + j];
     let signs: &[f64] = if rho == 0.0 { &[1.0] } else { &[1.0, -1.0] };
     // Candidate cells, with their winding number: a cell of winding +-1 holds one simple
@@ -219,7 +257,7 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
         .par_iter()
         .map(|&(i, j, sign, _, leash)| {
             let (t, c) = start(i, j, 0.5, 0.5);
-            Ok(pb.newton(t, c, sign, leash)?.map(|(t, c)| (t, c, sign)))
+            Ok(pb.solve(t, c, sign, leash, cell)?.map(|(t, c)| (t, c, sign)))
         })
         .collect::<Result<_>>()?;
     let twins: Vec<(f64, f64, f64, Leash)> = cells
@@ -235,7 +273,7 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
         .collect();
     let second: Vec<Option<(f64, f64, f64)>> = twins
         .par_iter()
-        .map(|&(t, c, sign, leash)| Ok(pb.newton(t, c, sign, leash)?.map(|(t, c)| (t, c, sign))))
+        .map(|&(t, c, sign, leash)| Ok(pb.solve(t, c, sign, leash, cell)?.map(|(t, c)| (t, c, sign))))
         .collect::<Result<_>>()?;
     let found: Vec<(f64, f64, f64)> = first.into_iter().chain(second).flatten().collect();
     let inside = |&(t, c, _): &(f64, f64, f64)| t >= box_t.0 && t <= box_t.1 && c >= box_c.0 && c <= box_c.1;
@@ -243,7 +281,7 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
     let fine = Problem { tol: polish_tolerance(tol), ..pb };
     let polished: Vec<Option<(f64, f64, f64)>> = roots
         .par_iter()
-        .map(|&(t, c, sign)| Ok(fine.newton(t, c, sign, (fine.box_t, fine.box_c))?.map(|(t, c)| (t, c, sign))))
+        .map(|&(t, c, sign)| Ok(fine.solve(t, c, sign, (fine.box_t, fine.box_c), 1e-6)?.map(|(t, c)| (t, c, sign))))
         .collect::<Result<_>>()?;
     let roots = fine.distinct(polished.into_iter().flatten().filter(inside).collect())?;
     roots.into_iter().map(|(t, c, _)| Point::new(lbar, t, c, fixed_end)).collect()

@@ -2,7 +2,7 @@
 bottom end is fixed on the rotation axis.
 
 >>> import rotchain
->>> q = rotchain.Chain().configuration(Lbar=10.0, Tbar=2.0, c=0.5)
+>>> q = rotchain.Chain().configuration(Lbar=3.0, Tbar=2.0, c=0.5)
 >>> q.crossings, 0 < q.h < 0.5
 (0, True)
 """

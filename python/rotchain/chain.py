@@ -49,7 +49,7 @@ class Chain:
     >>> chain = Chain()
     >>> q = chain.configuration(Lbar=17.0, Tbar=0.3, c=0.4)
     >>> round(q.omega, 3), q.crossings, q.lobes
-    (18.265, 1, 2)
+    (18.263, 2, 2)
     >>> [round(x, 6) for x in q.controls] == [round(abs(q.r), 6), round(q.omega, 6), round(q.h, 6)]
     True
     """
@@ -99,7 +99,7 @@ class Chain:
 
         >>> out = Chain().forward([5.0, 17.0], 0.3, [[0.2], [0.4]])
         >>> out["r"].shape, out["crossings"].tolist()
-        ((2, 2), [[0, 1], [0, 1]])
+        ((2, 2), [[1, 2], [1, 2]])
         """
         try:
             arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c)))

@@ -1,0 +1,33 @@
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import rotchain
+
+
+@pytest.fixture(scope="session")
+def chain():
+    return rotchain.Chain()
+
+
+def scipy_top(Lbar, Tbar, c, sigma=1.0, rtol=1e-12, atol=1e-14):
+    """Independent reference: (r/L, h/L) from scipy's DOP853 on the same shape equation."""
+
+    def f(s, y):
+        a = Tbar + sigma * s
+        q = np.hypot(a, y[0])
+        return [y[1], -y[0] / q, a / q]
+
+    sol = solve_ivp(f, (0.0, Lbar), [c / np.sqrt(1 - c * c) * Tbar, 0.0, 0.0], method="DOP853", rtol=rtol, atol=atol)
+    assert sol.success
+    return -sol.y[1, -1] / Lbar, sol.y[2, -1] / Lbar
+
+
+def random_cube(n, seed, Lbar=(0.5, 40.0), Tbar=(0.01, 21.0), c=(0.01, 0.999)):
+    """Random points of the paper's cube, log-uniform in Tbar (its scale matters, not its size)."""
+    rng = np.random.default_rng(seed)
+    return (
+        rng.uniform(*Lbar, n),
+        np.exp(rng.uniform(np.log(Tbar[0]), np.log(Tbar[1]), n)),
+        rng.uniform(*c, n),
+    )
