@@ -14,6 +14,7 @@
 //! ```
 
 pub mod chain;
+mod dop853;
 pub mod error;
 pub mod grid;
 pub mod inverse;

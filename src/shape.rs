@@ -78,9 +78,16 @@ pub struct Summary {
     pub max_tension: f64,
 }
 
+/// The dimensionless tension `q = sqrt(a^2 + u^2)`. Plain `sqrt` rather than `hypot`:
+/// `a` and `u` are far from overflow, and `hypot`'s care costs half the time of a step.
+#[inline]
+fn tension(a: f64, u: f64) -> f64 {
+    (a * a + u * u).sqrt()
+}
+
 fn rhs(sigma: f64, tbar: f64, s: f64, y: &Vector3<f64>) -> Vector3<f64> {
     let a = tbar + sigma * s;
-    let q = a.hypot(y[0]);
+    let q = tension(a, y[0]);
     Vector3::new(y[1], -y[0] / q, a / q)
 }
 
@@ -93,16 +100,28 @@ struct Observer {
     crossings: u32,
     lobes: u32,
     max_q: f64,
+    /// Steps `(t0, y0, h)` holding an interior maximum of the tension, integrated without
+    /// dense output: [`Observer::refine`] finds the maxima.
+    pending: Vec<(f64, Vector3<f64>, f64)>,
 }
 
 impl Observer {
     fn new(sigma: f64, p: &Point) -> Self {
         // Just above s = 0, rho' = c > 0 and rho = c s > 0.
-        Observer { sigma, tbar: p.tbar, sign_rho: 1.0, sign_drho: 1.0, crossings: 0, lobes: 0, max_q: p.tbar.hypot(p.u0()) }
+        Observer {
+            sigma,
+            tbar: p.tbar,
+            sign_rho: 1.0,
+            sign_drho: 1.0,
+            crossings: 0,
+            lobes: 0,
+            max_q: tension(p.tbar, p.u0()),
+            pending: Vec::new(),
+        }
     }
 
     fn q(&self, s: f64, u: f64) -> f64 {
-        (self.tbar + self.sigma * s).hypot(u)
+        tension(self.tbar + self.sigma * s, u)
     }
 
     /// `d(q^2)/(2 ds) = sigma a + u u'`.
@@ -110,9 +129,12 @@ impl Observer {
         self.sigma * (self.tbar + self.sigma * s) + y[0] * y[1]
     }
 
-    fn observe<const D: usize>(&mut self, step: &Step<D>, last: f64) {
-        let y1 = step.y1.fixed_rows::<3>(0).into_owned();
-        let (rho, drho) = (-y1[1], y1[0]);
+    fn has_peak(&self, step: &Step<3>) -> bool {
+        self.dq(step.t0, &step.y0) > 0.0 && self.dq(step.t1(), &step.y1) < 0.0
+    }
+
+    fn observe(&mut self, step: &Step<3>, last: f64) {
+        let (rho, drho) = (-step.y1[1], step.y1[0]);
         if rho != 0.0 && rho.signum() != self.sign_rho {
             self.crossings += 1;
             self.sign_rho = rho.signum();
@@ -122,26 +144,43 @@ impl Observer {
             self.lobes += 1;
             self.sign_drho = drho.signum();
         }
-        self.max_q = self.max_q.max(self.q(step.t1(), y1[0]));
-        // An interior maximum of q inside this step: bisect d(q^2)/ds on the dense output.
-        let y0 = step.y0.fixed_rows::<3>(0).into_owned();
-        if self.dq(step.t0, &y0) > 0.0 && self.dq(step.t1(), &y1) < 0.0 {
-            let (mut lo, mut hi) = (step.t0, step.t1());
-            for _ in 0..60 {
-                let mid = 0.5 * (lo + hi);
-                let ym = step.at(mid).fixed_rows::<3>(0).into_owned();
-                if self.dq(mid, &ym) > 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-                if hi - lo <= 4.0 * f64::EPSILON * hi.abs() {
-                    break;
-                }
+        self.max_q = self.max_q.max(self.q(step.t1(), step.y1[0]));
+        if self.has_peak(step) {
+            if step.at(step.t0).is_some() {
+                self.peak(step);
+            } else {
+                self.pending.push((step.t0, step.y0, step.h));
             }
-            let s = 0.5 * (lo + hi);
-            self.max_q = self.max_q.max(self.q(s, step.at(s)[0]));
         }
+    }
+
+    /// The interior maximum of `q` in a dense step, by bisection of `d(q^2)/ds`.
+    fn peak(&mut self, step: &Step<3>) {
+        let (mut lo, mut hi) = (step.t0, step.t1());
+        while hi - lo > 4.0 * f64::EPSILON * hi.abs() {
+            let mid = 0.5 * (lo + hi);
+            let Some(ym) = step.at(mid) else { return };
+            if self.dq(mid, &ym) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        if let Some(y) = step.at(lo) {
+            self.max_q = self.max_q.max(self.q(lo, y[0]));
+        }
+    }
+
+    /// Integrates the pending steps again with dense output and finds their maxima.
+    fn refine(&mut self, rhs: impl Fn(f64, &Vector3<f64>) -> Vector3<f64>, tol: &Tolerance) -> Result<()> {
+        for (t0, y0, h) in std::mem::take(&mut self.pending) {
+            integrate(&rhs, t0, y0, t0 + h, tol, true, |s| {
+                if self.has_peak(s) {
+                    self.peak(s);
+                }
+            })?;
+        }
+        Ok(())
     }
 
     fn summary(&self, y: &Vector3<f64>) -> Summary {
@@ -152,16 +191,11 @@ impl Observer {
 /// The forward map `f(Lbar, Tbar, c)`: integrates the shape from the fixed end to the top.
 pub fn forward(fixed_end: FixedEnd, p: &Point, tol: &Tolerance) -> Result<Summary> {
     let sigma = fixed_end.sigma();
+    let f = |s, y: &Vector3<f64>| rhs(sigma, p.tbar, s, y);
     let mut obs = Observer::new(sigma, p);
-    let y = integrate(
-        |s, y: &Vector3<f64>| rhs(sigma, p.tbar, s, y),
-        0.0,
-        Vector3::new(p.u0(), 0.0, 0.0),
-        p.lbar,
-        tol,
-        |step| obs.observe(step, p.lbar),
-    )
-    .map_err(|e| context(e, p))?;
+    let y = integrate(f, 0.0, Vector3::new(p.u0(), 0.0, 0.0), p.lbar, tol, false, |step| obs.observe(step, p.lbar))
+        .map_err(|e| context(e, p))?;
+    obs.refine(f, tol).map_err(|e| context(e, p))?;
     Ok(obs.summary(&y))
 }
 
@@ -203,6 +237,7 @@ pub fn profile(fixed_end: FixedEnd, p: &Point, n_points: usize, tol: &Tolerance)
         Vector3::new(p.u0(), 0.0, 0.0),
         p.lbar,
         tol,
+        true,
         |step| {
             obs.observe(step, p.lbar);
             steps.push(step.clone());
@@ -222,11 +257,18 @@ pub fn profile(fixed_end: FixedEnd, p: &Point, n_points: usize, tol: &Tolerance)
         while k + 1 < steps.len() && steps[k].t1() < s {
             k += 1;
         }
-        let yi = if i == 0 { Vector3::new(p.u0(), 0.0, 0.0) } else { steps[k].at(s) };
+        let yi = if i == 0 {
+            Vector3::new(p.u0(), 0.0, 0.0)
+        } else {
+            steps
+                .get(k)
+                .and_then(|st| st.at(s))
+                .ok_or_else(|| Error::NotConverged(format!("no dense output at s = {s}")))?
+        };
         out.s.push(s);
         out.rho.push(-yi[1]);
         out.z.push(yi[2]);
-        out.tension.push((p.tbar + sigma * s).hypot(yi[0]));
+        out.tension.push(tension(p.tbar + sigma * s, yi[0]));
     }
     Ok(out)
 }
@@ -256,7 +298,7 @@ pub fn sensitivity(fixed_end: FixedEnd, p: &Point, tol: &Tolerance) -> Result<Se
     let f = |s: f64, y: &SVector<f64, 9>| {
         let a = tbar + sigma * s;
         let u = y[0];
-        let q = a.hypot(u);
+        let q = tension(a, u);
         let q3 = q * q * q;
         let dfu = -a * a / q3; // d(-u/q)/du
         let dzu = -a * u / q3; // d(a/q)/du
@@ -277,7 +319,7 @@ pub fn sensitivity(fixed_end: FixedEnd, p: &Point, tol: &Tolerance) -> Result<Se
     y0[0] = p.u0();
     y0[3] = p.c * kappa; // du(0)/dTbar
     y0[6] = tbar * kappa * kappa * kappa; // du(0)/dc
-    let y = integrate(f, 0.0, y0, p.lbar, tol, |_| {}).map_err(|e| context(e, p))?;
+    let y = integrate(f, 0.0, y0, p.lbar, tol, false, |_| {}).map_err(|e| context(e, p))?;
     Ok(Sensitivity { rho_end: -y[1], z_end: y[2], drho_dtbar: -y[4], drho_dc: -y[7], dz_dtbar: y[5], dz_dc: y[8] })
 }
 
