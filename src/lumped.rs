@@ -139,6 +139,23 @@ mod tests {
     }
 
     #[test]
+    fn second_order_sets_in_once_links_resolve_the_boundary_layer() {
+        // Tbar = 0.3 at Lbar = 17: the layer at the fixed end is T / (mu g) = 8.8 mm long.
+        // 25 mm links (N = 20) are pre-asymptotic; 1.6 mm links (N = 320) are not.
+        let ch = Chain::default();
+        let p = ch.point(17.0, 0.3, 0.4).unwrap();
+        let exact = ch.forward(&p, &Tolerance::new(1e-13, 1e-15).unwrap()).unwrap();
+        let layer = p.tbar * ch.force_scale(p.lbar) / (ch.density * ch.g);
+        assert!((layer - 8.8e-3).abs() < 1e-4, "layer {layer}");
+        let err = |n: usize| {
+            let top = equilibrium(&ch, &p, n, 1e14).unwrap().top();
+            (top[0] - exact.r).hypot(top[2] - exact.h)
+        };
+        let (coarse, fine) = (err(20) / err(40), err(320) / err(640));
+        assert!(coarse < 3.2 && fine > 3.85 && fine < 4.15, "ratios {coarse} then {fine}");
+    }
+
+    #[test]
     fn reversed_gravity_balances_too() {
         let ch = Chain { fixed_end: FixedEnd::Top, ..Chain::default() };
         let eq = equilibrium(&ch, &ch.point(2.0, 3.0, 0.4).unwrap(), 50, PAPER_STIFFNESS).unwrap();

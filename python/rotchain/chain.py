@@ -183,6 +183,10 @@ class Chain:
         """The drag-free equilibrium of the ``links``-link lumped model (interior node mass
         ``mu L / links``, link stiffness ``stiffness`` in N/m) at ``(Lbar, Tbar, c)``.
 
+        The stiffness is per link: the chain as a whole stretches by about
+        ``links * F / stiffness``. For an axial stiffness ``EA`` that does not change
+        with the number of links, pass ``stiffness = EA * links / length``.
+
         >>> eq = Chain().lumped(17.0, 0.3, 0.4, links=20)
         >>> eq.positions.shape, eq.residual < 1e-9
         ((21, 3), True)
