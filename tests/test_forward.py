@@ -78,3 +78,27 @@ def test_tolerance_controls_the_error(chain):
     errors = [abs(chain.forward(20.0, 0.5, 0.5, rtol=rtol, atol=rtol * 1e-2)["r"] - ref) for rtol in (1e-6, 1e-8, 1e-10)]
     assert errors[0] > errors[1] > errors[2]
     assert errors[2] < 1e-11
+
+
+def test_vectorised_forward_releases_the_gil(chain):
+    """Python code in another thread keeps running while Rust computes."""
+    import threading
+    import time
+
+    L, T, c = random_cube(100_000, seed=6)
+    span = {}
+
+    def work():
+        span["start"] = time.perf_counter()
+        chain.forward(L, T, c, threads=1)
+        span["end"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    ticks = []
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+    worker.join()
+    inside = [t for t in ticks if span["start"] + 0.05 < t < span["end"] - 0.05]
+    assert span["end"] - span["start"] > 0.2
+    assert len(inside) > 1000

@@ -43,3 +43,16 @@ def test_number_of_solutions_matches_a_brute_force_count(chain):
 
 def test_unreachable_controls_give_no_configuration(chain):
     assert chain.solve_controls(0.3, 10.0, 0.45) == []  # farther than the chain is long
+
+
+def test_top_fixed_chain_inverts_too():
+    import rotchain
+
+    yarn = rotchain.Chain(fixed_end="top")
+    for Lbar, Tbar, c in [(2.0, 3.0, 0.3), (5.0, 9.0, 0.7), (8.0, 8.5, 0.2)]:
+        q = yarn.configuration(Lbar, Tbar, c)
+        sols = yarn.solve_controls(*q.controls)
+        assert any(abs(p.Tbar - Tbar) <= 1e-8 * Tbar and abs(p.c - c) <= 1e-8 for p in sols), (Lbar, Tbar, c)
+        assert all(p.Tbar > p.Lbar for p in sols)
+        shots = yarn.shoot(q.r, q.omega, c)
+        assert any(abs(p.Tbar - Tbar) <= 1e-8 * Tbar for p in shots)
