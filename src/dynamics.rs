@@ -1,0 +1,478 @@
+//! Dynamics of the lumped chain in the rotating frame, its closed-form Jacobian, and the
+//! stability of an equilibrium (MODEL.md section 3).
+//!
+//! Interior nodes `1..N-1` of mass `m = mu L / N` move; node 0 (the fixed end) and node
+//! `N` (the robot) are fixed in the rotating frame. On node `i` act gravity, the two link
+//! springs, the centrifugal force `m omega^2 (x, y, 0)`, the Coriolis force
+//! `-2 m omega z x xdot`, and the air force on link `i` (from node `i - 1` to `i`), whose
+//! airspeed `v = xdot_i + omega z x x_i` is that of still air in the inertial frame.
+//!
+//! The air force, with `K = rho_air d / 2`, `L = |l|`, `e = l / L`, `V = |v|`, `p = e.v`,
+//! `s = sin(xi) = sqrt(1 - p^2 / V^2)` (and `cos(xi) = -p / V`), is
+//! `A = K L g(v, e)`, `g = -(c_f + c_n s^3) V v + c_n s p V e - c_n s p^2 v / V`:
+//! the drag `q C_d (-v / V)` plus the lift `q C_l e_l`, `e_l = -w / |w|`,
+//! `w = (v x l) x v = V^2 L (e - (p / V) v / V)`, `|w| = V^2 L s`. Its derivatives follow
+//! by the chain rule through `V`, `p`, `s` and `e`; [`tests`] checks every term against
+//! central differences.
+
+use crate::chain::Chain;
+use crate::error::{check_open, Error, Result};
+use crate::lumped::{equilibrium, Equilibrium};
+use crate::shape::Point;
+use faer::Mat;
+use nalgebra::{Matrix3, Vector3};
+
+/// Still air: density and the link's drag coefficients (MODEL.md section 3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Air {
+    /// `rho_air`, kg/m^3.
+    pub density: f64,
+    /// Skin-friction coefficient `c_f`.
+    pub c_f: f64,
+    /// Cross-flow coefficient `c_n`.
+    pub c_n: f64,
+}
+
+impl Default for Air {
+    /// The paper's values: 1.225 kg/m^3, `c_f = 0.038`, `c_n = 1.17`.
+    fn default() -> Self {
+        Air { density: 1.225, c_f: 0.038, c_n: 1.17 }
+    }
+}
+
+impl Air {
+    /// Checked air parameters (each finite and non-negative).
+    pub fn new(density: f64, c_f: f64, c_n: f64) -> Result<Self> {
+        for (name, v) in [("density", density), ("c_f", c_f), ("c_n", c_n)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidParameter { name, value: v, allowed: "[0, inf)".into() });
+            }
+        }
+        Ok(Air { density, c_f, c_n })
+    }
+}
+
+/// The lumped model of a chain: `links` springs of stiffness `stiffness`, in `air`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LumpedModel {
+    /// The chain.
+    pub chain: Chain,
+    /// Number of links `N`.
+    pub links: usize,
+    /// Link stiffness `k`, N/m.
+    pub stiffness: f64,
+    /// The air, or `None` for no aerodynamic forces.
+    pub air: Option<Air>,
+}
+
+/// The air force on a link `l` moving at airspeed `v`, and its derivatives.
+struct AirForce {
+    force: Vector3<f64>,
+    d_dl: Matrix3<f64>,
+    d_dv: Matrix3<f64>,
+}
+
+fn air_force(air: &Air, diameter: f64, l: &Vector3<f64>, v: &Vector3<f64>) -> AirForce {
+    let zero = AirForce { force: Vector3::zeros(), d_dl: Matrix3::zeros(), d_dv: Matrix3::zeros() };
+    let (len, speed) = (l.norm(), v.norm());
+    // At zero airspeed the force vanishes with its derivative (it is O(V^2)).
+    if speed == 0.0 || len == 0.0 {
+        return zero;
+    }
+    let (cf, cn) = (air.c_f, air.c_n);
+    let k = 0.5 * air.density * diameter;
+    let e = l / len;
+    let p = e.dot(v);
+    let s2 = (1.0 - p * p / (speed * speed)).max(0.0);
+    let s = s2.sqrt();
+    let g = v * (-(cf + cn * s2 * s) * speed - cn * s * p * p / speed) + e * (cn * s * p * speed);
+    // Partial derivatives of g with V, p, s, e and v held apart.
+    let g_v = Matrix3::identity() * (-(cf + cn * s2 * s) * speed - cn * s * p * p / speed);
+    let g_e = Matrix3::identity() * (cn * s * p * speed);
+    let g_speed = v * (-(cf + cn * s2 * s) + cn * s * p * p / (speed * speed)) + e * (cn * s * p);
+    let g_p = e * (cn * s * speed) - v * (2.0 * cn * s * p / speed);
+    let g_s = v * (-3.0 * cn * s2 * speed - cn * p * p / speed) + e * (cn * p * speed);
+    // Derivatives of the scalars. s is not differentiable where the link lies along the
+    // airflow (s = 0); there the terms that need ds are dropped (they carry a factor s).
+    let dspeed_dv = v.transpose() / speed;
+    let dp_dv = e.transpose();
+    let project = Matrix3::identity() - e * e.transpose();
+    let dp_dl = v.transpose() * project / len;
+    let (ds_dv, ds_dl) = if s > 1e-12 {
+        let f = p / (s * speed * speed);
+        ((v.transpose() * (p / (speed * speed)) - e.transpose()) * f, -dp_dl * f)
+    } else {
+        (nalgebra::RowVector3::zeros(), nalgebra::RowVector3::zeros())
+    };
+    let dg_dv = g_v + g_speed * dspeed_dv + g_p * dp_dv + g_s * ds_dv;
+    let dg_dl = g_e * project / len + g_p * dp_dl + g_s * ds_dl;
+    AirForce { force: g * (k * len), d_dl: (g * e.transpose() + dg_dl * len) * k, d_dv: dg_dv * (k * len) }
+}
+
+/// The spring force `T e` of a link `l` with tension `T`, and its derivative
+/// `T / L (I - e e^T) + k e e^T` (written with the tension, not the tiny stretch).
+fn spring(l: &Vector3<f64>, tension: f64, stiffness: f64) -> (Vector3<f64>, Matrix3<f64>) {
+    let len = l.norm();
+    let e = l / len;
+    let ee = e * e.transpose();
+    (e * tension, (Matrix3::identity() - ee) * (tension / len) + ee * stiffness)
+}
+
+/// `omega z x`, as a matrix.
+fn cross_z(omega: f64) -> Matrix3<f64> {
+    Matrix3::new(0.0, -omega, 0.0, omega, 0.0, 0.0, 0.0, 0.0, 0.0)
+}
+
+/// A state of the moving nodes: positions and velocities of nodes `1..N-1`, and the fixed
+/// ends `x_0`, `x_N`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Node positions `x_0 .. x_N` (m).
+    pub positions: Vec<Vector3<f64>>,
+    /// Node velocities `xdot_0 .. xdot_N` (m/s); those of the fixed ends are ignored.
+    pub velocities: Vec<Vector3<f64>>,
+}
+
+impl State {
+    /// The equilibrium at rest in the rotating frame.
+    pub fn at_rest(eq: &Equilibrium) -> Self {
+        State { positions: eq.positions.clone(), velocities: vec![Vector3::zeros(); eq.positions.len()] }
+    }
+}
+
+impl LumpedModel {
+    /// A checked model.
+    pub fn new(chain: Chain, links: usize, stiffness: f64, air: Option<Air>) -> Result<Self> {
+        crate::error::check_count("links", links, 2, crate::lumped::MAX_LINKS)?;
+        check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
+        Ok(LumpedModel { chain, links, stiffness, air })
+    }
+
+    /// Interior node mass `mu L / N`.
+    pub fn mass(&self) -> f64 {
+        self.chain.density * self.chain.length / self.links as f64
+    }
+
+    /// The drag-free equilibrium at a cube point.
+    pub fn equilibrium(&self, p: &Point) -> Result<Equilibrium> {
+        equilibrium(&self.chain, p, self.links, self.stiffness)
+    }
+
+    /// Link tensions `k (|l| - l0)` from the positions.
+    pub fn stretch_tensions(&self, x: &[Vector3<f64>]) -> Vec<f64> {
+        let l0 = self.chain.length / self.links as f64;
+        (1..x.len()).map(|i| self.stiffness * ((x[i] - x[i - 1]).norm() - l0)).collect()
+    }
+
+    /// Accelerations of the interior nodes `1..N-1` at `state`, with the link `tensions`
+    /// given (at an equilibrium, those of the recursion).
+    pub fn accelerations(&self, omega: f64, state: &State, tensions: &[f64]) -> Vec<Vector3<f64>> {
+        let (x, v) = (&state.positions, &state.velocities);
+        let m = self.mass();
+        let w = cross_z(omega);
+        let gravity = Vector3::z() * (-self.chain.fixed_end.sigma() * self.chain.g);
+        (1..self.links)
+            .map(|i| {
+                let (below, _) = spring(&(x[i] - x[i - 1]), tensions[i - 1], self.stiffness);
+                let (above, _) = spring(&(x[i + 1] - x[i]), tensions[i], self.stiffness);
+                let mut f = above - below + Vector3::new(x[i][0], x[i][1], 0.0) * (m * omega * omega) - w * v[i] * (2.0 * m);
+                if let Some(air) = &self.air {
+                    f += air_force(air, self.chain.diameter, &(x[i] - x[i - 1]), &(v[i] + w * x[i])).force;
+                }
+                f / m + gravity
+            })
+            .collect()
+    }
+
+    /// The Jacobian of the first-order dynamics `d(xdot, xddot)/d(x, xdot)` at `state`,
+    /// state ordered `[x_1 .. x_{N-1}, xdot_1 .. xdot_{N-1}]`, in closed form.
+    pub fn jacobian(&self, omega: f64, state: &State, tensions: &[f64]) -> Mat<f64> {
+        let n = self.links - 1;
+        let mut jac = Mat::<f64>::zeros(6 * n, 6 * n);
+        for k in 0..3 * n {
+            jac[(k, 3 * n + k)] = 1.0;
+        }
+        self.add_springs(&mut jac, state, tensions);
+        self.add_rotation(&mut jac, omega);
+        self.add_air(&mut jac, omega, state);
+        jac
+    }
+
+    /// Adds `b / m` to the 3x3 block of `jac` whose rows are node `i`'s acceleration and
+    /// whose columns are node `j`'s position (`velocity` false) or velocity.
+    fn add_block(&self, jac: &mut Mat<f64>, i: usize, j: usize, velocity: bool, b: &Matrix3<f64>) {
+        let n = self.links - 1;
+        let (row, col) = (3 * n + 3 * (i - 1), 3 * (j - 1) + if velocity { 3 * n } else { 0 });
+        let m = self.mass();
+        for a in 0..3 {
+            for c in 0..3 {
+                jac[(row + a, col + c)] += b[(a, c)] / m;
+            }
+        }
+    }
+
+    /// The springs: node `i` feels `f(l_{i+1}) - f(l_i)`, `l_i = x_i - x_{i-1}`.
+    fn add_springs(&self, jac: &mut Mat<f64>, state: &State, tensions: &[f64]) {
+        let x = &state.positions;
+        for i in 1..self.links {
+            let (_, below) = spring(&(x[i] - x[i - 1]), tensions[i - 1], self.stiffness);
+            let (_, above) = spring(&(x[i + 1] - x[i]), tensions[i], self.stiffness);
+            self.add_block(jac, i, i, false, &(-below - above));
+            if i > 1 {
+                self.add_block(jac, i, i - 1, false, &below);
+            }
+            if i + 1 < self.links {
+                self.add_block(jac, i, i + 1, false, &above);
+            }
+        }
+    }
+
+    /// Centrifugal `m omega^2 (x, y, 0)` and Coriolis `-2 m omega z x xdot`.
+    fn add_rotation(&self, jac: &mut Mat<f64>, omega: f64) {
+        let m = self.mass();
+        let centrifugal = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0)) * (m * omega * omega);
+        let coriolis = -cross_z(omega) * (2.0 * m);
+        for i in 1..self.links {
+            self.add_block(jac, i, i, false, &centrifugal);
+            self.add_block(jac, i, i, true, &coriolis);
+        }
+    }
+
+    /// The air on link `i`, acting on node `i`: it depends on `x_i` through the link and the
+    /// airspeed, on `x_{i-1}` through the link, and on `xdot_i`.
+    fn add_air(&self, jac: &mut Mat<f64>, omega: f64, state: &State) {
+        let Some(air) = &self.air else { return };
+        let (x, v) = (&state.positions, &state.velocities);
+        let w = cross_z(omega);
+        for i in 1..self.links {
+            let a = air_force(air, self.chain.diameter, &(x[i] - x[i - 1]), &(v[i] + w * x[i]));
+            self.add_block(jac, i, i, false, &(a.d_dl + a.d_dv * w));
+            if i > 1 {
+                self.add_block(jac, i, i - 1, false, &(-a.d_dl));
+            }
+            self.add_block(jac, i, i, true, &a.d_dv);
+        }
+    }
+
+    /// The Jacobian at the drag-free equilibrium of a cube point, with the recursion's
+    /// tensions.
+    pub fn equilibrium_jacobian(&self, p: &Point) -> Result<Mat<f64>> {
+        let eq = self.equilibrium(p)?;
+        Ok(self.jacobian(eq.omega, &State::at_rest(&eq), &eq.tensions()))
+    }
+}
+
+/// Eigenvalues of a real square matrix (faer's dense QR algorithm), as `(re, im)` pairs.
+pub fn eigenvalues(jac: &Mat<f64>) -> Result<Vec<(f64, f64)>> {
+    let ev = jac.eigenvalues().map_err(|e| Error::NotConverged(format!("eigenvalues: {e:?}")))?;
+    Ok(ev.into_iter().map(|z| (z.re, z.im)).collect())
+}
+
+/// The largest real part of the eigenvalues, `lambda_max`.
+pub fn lambda_max(jac: &Mat<f64>) -> Result<f64> {
+    let ev = eigenvalues(jac)?;
+    let max = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+    if max.is_finite() {
+        Ok(max)
+    } else {
+        Err(Error::NotConverged("eigenvalues are not finite".into()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(links: usize, air: Option<Air>) -> LumpedModel {
+        LumpedModel::new(Chain::default(), links, crate::lumped::PAPER_STIFFNESS, air).unwrap()
+    }
+
+    /// A state away from equilibrium: nodes pushed out of plane, moving.
+    fn disturbed(m: &LumpedModel, p: &Point) -> State {
+        let eq = m.equilibrium(p).unwrap();
+        let mut st = State::at_rest(&eq);
+        for i in 1..m.links {
+            let t = i as f64;
+            st.positions[i] += Vector3::new(1e-3 * t.sin(), 2e-3 * (0.7 * t).cos(), 1e-4 * t.cos());
+            st.velocities[i] = Vector3::new(0.05 * (1.3 * t).cos(), -0.03 * t.sin(), 0.01 * (0.4 * t).sin());
+        }
+        st
+    }
+
+    /// Central-difference Jacobian of `acc(state)` (accelerations of nodes 1..N-1) in its
+    /// lower half, without the identity block.
+    fn numerical(links: usize, st: &State, h: f64, acc: impl Fn(&State) -> Vec<Vector3<f64>>) -> Mat<f64> {
+        let n = links - 1;
+        let mut jac = Mat::<f64>::zeros(6 * n, 6 * n);
+        for col in 0..6 * n {
+            let (node, k, vel) = (1 + (col % (3 * n)) / 3, col % 3, col >= 3 * n);
+            let eval = |sign: f64| {
+                let mut s = st.clone();
+                if vel {
+                    s.velocities[node][k] += sign * h;
+                } else {
+                    s.positions[node][k] += sign * h;
+                }
+                acc(&s)
+            };
+            let (plus, minus) = (eval(1.0), eval(-1.0));
+            for i in 0..n {
+                for a in 0..3 {
+                    jac[(3 * n + 3 * i + a, col)] = (plus[i][a] - minus[i][a]) / (2.0 * h);
+                }
+            }
+        }
+        jac
+    }
+
+    /// Compares the lower halves, entry by entry, relative to the largest entry of the row.
+    fn compare(an: &Mat<f64>, nu: &Mat<f64>, what: &str) {
+        let dim = an.nrows();
+        let mut checked = 0;
+        for r in dim / 2..dim {
+            let scale = (0..dim).map(|c| nu[(r, c)].abs()).fold(0.0, f64::max);
+            for c in 0..dim {
+                let d = (an[(r, c)] - nu[(r, c)]).abs();
+                assert!(d <= 1e-7 * scale, "{what}: entry ({r}, {c}) analytic {} numerical {}", an[(r, c)], nu[(r, c)]);
+                checked += (scale > 0.0) as usize;
+            }
+        }
+        assert!(checked > 0, "{what}: nothing compared");
+    }
+
+    /// The air's share of the accelerations, straight from MODEL.md: link `i` acts on node
+    /// `i` with airspeed `xdot_i + omega z x x_i`.
+    fn air_accelerations(m: &LumpedModel, omega: f64, s: &State) -> Vec<Vector3<f64>> {
+        let air = m.air.unwrap();
+        (1..m.links)
+            .map(|i| {
+                let x = s.positions[i];
+                let v = s.velocities[i] + Vector3::new(-omega * x[1], omega * x[0], 0.0);
+                air_force(&air, m.chain.diameter, &(x - s.positions[i - 1]), &v).force / m.mass()
+            })
+            .collect()
+    }
+
+    /// The centrifugal and Coriolis share: `omega^2 (x, y, 0) - 2 omega z x xdot`.
+    fn rotation_accelerations(m: &LumpedModel, omega: f64, s: &State) -> Vec<Vector3<f64>> {
+        (1..m.links)
+            .map(|i| {
+                let (x, v) = (s.positions[i], s.velocities[i]);
+                Vector3::new(x[0], x[1], 0.0) * (omega * omega) - Vector3::new(-v[1], v[0], 0.0) * (2.0 * omega)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences_term_by_term() {
+        // Away from equilibrium (nodes out of plane and moving), for several N. The springs
+        // dominate the Jacobian by nine orders of magnitude and would hide errors in the
+        // rest, so each smaller term is checked on its own: the Jacobian with the term minus
+        // the Jacobian without it, against central differences of that term's accelerations.
+        let p = Chain::default().point(17.0, 0.3, 0.4).unwrap();
+        for links in [3, 6, 12] {
+            let (dry, wet) = (model(links, None), model(links, Some(Air::default())));
+            let st = disturbed(&dry, &p);
+            let t = dry.stretch_tensions(&st.positions);
+            let omega = dry.chain.omega(p.lbar);
+            let tens = |s: &State| dry.stretch_tensions(&s.positions);
+            // Springs, centrifugal and Coriolis together (springs dominate).
+            let an = dry.jacobian(omega, &st, &t);
+            compare(&an, &numerical(links, &st, 1e-9, |s| dry.accelerations(omega, s, &tens(s))), &format!("springs, N = {links}"));
+            // Rotation: centrifugal and Coriolis.
+            let mut an = Mat::<f64>::zeros(6 * (links - 1), 6 * (links - 1));
+            dry.add_rotation(&mut an, omega);
+            compare(&an, &numerical(links, &st, 1e-6, |s| rotation_accelerations(&dry, omega, s)), &format!("rotation, N = {links}"));
+            // Air: drag and lift.
+            let mut an = Mat::<f64>::zeros(6 * (links - 1), 6 * (links - 1));
+            wet.add_air(&mut an, omega, &st);
+            compare(&an, &numerical(links, &st, 1e-7, |s| air_accelerations(&wet, omega, s)), &format!("air, N = {links}"));
+            // And the whole Jacobian is their sum with the springs'.
+            let mut sum = Mat::<f64>::zeros(6 * (links - 1), 6 * (links - 1));
+            for k in 0..3 * (links - 1) {
+                sum[(k, 3 * (links - 1) + k)] = 1.0;
+            }
+            wet.add_springs(&mut sum, &st, &t);
+            wet.add_rotation(&mut sum, omega);
+            wet.add_air(&mut sum, omega, &st);
+            assert_eq!(sum, wet.jacobian(omega, &st, &t));
+        }
+    }
+
+    #[test]
+    fn air_force_terms_match_central_differences() {
+        let air = Air::default();
+        for (l, v) in [
+            (Vector3::new(0.01, 0.002, 0.05), Vector3::new(-0.3, 0.8, 0.1)),
+            (Vector3::new(0.0, 0.0, 0.05), Vector3::new(0.0, 1.0, 0.0)),
+            (Vector3::new(0.03, -0.02, 0.01), Vector3::new(0.2, 0.1, -0.4)),
+        ] {
+            let a = air_force(&air, 0.002, &l, &v);
+            for k in 0..3 {
+                let h = 1e-7;
+                let mut e = Vector3::zeros();
+                e[k] = h;
+                let dl = (air_force(&air, 0.002, &(l + e), &v).force - air_force(&air, 0.002, &(l - e), &v).force) / (2.0 * h);
+                let dv = (air_force(&air, 0.002, &l, &(v + e)).force - air_force(&air, 0.002, &l, &(v - e)).force) / (2.0 * h);
+                // Each column to 1e-7 of itself (a column that vanishes, to 1e-12 of the block).
+                let (fl, fv) = (1e-12 * a.d_dl.amax(), 1e-12 * a.d_dv.amax());
+                assert!((a.d_dl.column(k) - dl).amax() <= 1e-7 * dl.amax() + fl, "d/dl {k}: {:?} vs {dl:?}", a.d_dl.column(k).as_slice());
+                assert!((a.d_dv.column(k) - dv).amax() <= 1e-7 * dv.amax() + fv, "d/dv {k}: {:?} vs {dv:?}", a.d_dv.column(k).as_slice());
+            }
+        }
+    }
+
+    #[test]
+    fn drag_opposes_the_airspeed_and_lift_is_normal_to_it() {
+        let air = Air::default();
+        let (l, v) = (Vector3::new(0.01, 0.0, 0.05), Vector3::new(0.0, 1.0, 0.2));
+        let a = air_force(&air, 0.002, &l, &v).force;
+        assert!(a.dot(&v) < 0.0);
+        // Without cross-flow drag the force is pure skin friction along -v.
+        let f = air_force(&Air { c_n: 0.0, ..air }, 0.002, &l, &v).force;
+        assert!((f.normalize() + v.normalize()).norm() < 1e-14);
+        let q = 0.5 * air.density * 0.002 * l.norm() * v.norm_squared();
+        assert!((f.norm() - q * air.c_f).abs() < 1e-15);
+    }
+
+    #[test]
+    fn equilibrium_is_at_rest_without_air() {
+        let m = model(20, None);
+        let p = m.chain.point(10.0, 2.0, 0.5).unwrap();
+        let eq = m.equilibrium(&p).unwrap();
+        let acc = m.accelerations(eq.omega, &State::at_rest(&eq), &eq.tensions());
+        assert!(acc.iter().all(|a| a.norm() < 1e-9 * m.chain.g), "{:?}", acc.iter().map(|a| a.norm()).fold(0.0, f64::max));
+    }
+
+    #[test]
+    fn conservative_spectrum_without_air() {
+        // Gyroscopic conservative system: eigenvalues in (lambda, -conj(lambda)) pairs, and
+        // lambda_max = 0 to round-off where the configuration is stable.
+        let m = model(10, None);
+        let p = m.chain.point(3.0, 2.0, 0.3).unwrap();
+        let jac = m.equilibrium_jacobian(&p).unwrap();
+        let ev = eigenvalues(&jac).unwrap();
+        let scale = ev.iter().map(|z| z.0.hypot(z.1)).fold(0.0, f64::max);
+        for &(re, im) in &ev {
+            let mirror = ev.iter().map(|&(r2, i2)| (r2 + re).hypot(i2 - im)).fold(f64::INFINITY, f64::min);
+            assert!(mirror < 1e-9 * scale, "no partner for {re} + {im}i");
+        }
+        let lm = lambda_max(&jac).unwrap();
+        assert!(lm.abs() < 1e-9 * scale, "lambda_max {lm} (spectral radius {scale})");
+    }
+
+    #[test]
+    fn air_damps_a_stable_configuration() {
+        let p = Chain::default().point(3.0, 2.0, 0.3).unwrap();
+        let lm = lambda_max(&model(10, Some(Air::default())).equilibrium_jacobian(&p).unwrap()).unwrap();
+        assert!(lm < 0.0 && lm > -1e-1, "lambda_max {lm}");
+    }
+
+    #[test]
+    fn rejects_bad_air_and_models() {
+        assert!(Air::new(-1.0, 0.0, 0.0).is_err());
+        assert!(Air::new(1.0, f64::NAN, 0.0).is_err());
+        assert!(LumpedModel::new(Chain::default(), 1, 1e6, None).is_err());
+        assert!(LumpedModel::new(Chain::default(), 10, 0.0, None).is_err());
+    }
+}
