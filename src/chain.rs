@@ -117,19 +117,9 @@ impl Chain {
             .map(|i| {
                 self.point(lbar[i], tbar[i], c[i])
                     .and_then(|p| self.forward(&p, tol))
-                    .map_err(|e| at_index(e, i))
+                    .map_err(|e| e.at_element(i))
             })
             .collect()
-    }
-}
-
-/// Adds the element index to an error from a vectorised call.
-fn at_index(e: Error, i: usize) -> Error {
-    match e {
-        Error::InvalidParameter { name, value, allowed } => {
-            Error::InvalidParameter { name, value, allowed: format!("{allowed} (at element {i})") }
-        }
-        Error::NotConverged(m) => Error::NotConverged(format!("{m} (at element {i})")),
     }
 }
 

@@ -34,6 +34,18 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+impl Error {
+    /// The same error, saying which element of a vectorised call it came from.
+    pub fn at_element(self, i: usize) -> Error {
+        match self {
+            Error::InvalidParameter { name, value, allowed } => {
+                Error::InvalidParameter { name, value, allowed: format!("{allowed} (at element {i})") }
+            }
+            Error::NotConverged(m) => Error::NotConverged(format!("{m} (at element {i})")),
+        }
+    }
+}
+
 /// Checks that `value` is finite and lies in the open interval `(lo, hi)`;
 /// `hi = inf` means no upper bound.
 pub fn check_open(name: &'static str, value: f64, lo: f64, hi: f64) -> Result<f64> {

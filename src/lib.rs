@@ -23,6 +23,7 @@ pub mod lumped;
 pub mod ode;
 pub mod shape;
 pub mod shooting;
+pub mod sweep;
 
 #[cfg(feature = "python")]
 mod python;

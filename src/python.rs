@@ -6,14 +6,16 @@
 //! Rust buffers (no copy).
 
 use crate::chain::{Chain, Controls};
+use crate::dynamics::{eigenvalues, lambda_max, Air, LumpedModel};
+use crate::sweep::{sweep, Record};
 use crate::error::{Error, Result};
 use crate::inverse::{solve_controls, Search};
 use crate::lumped::equilibrium;
 use crate::ode::Tolerance;
 use crate::shape::{profile, FixedEnd, Point};
 use crate::shooting::{shoot, Scan};
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::ndarray::{Array2, ShapeBuilder};
+use numpy::{Complex64, IntoPyArray, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -71,6 +73,16 @@ fn fixed_end(name: &str) -> PyResult<FixedEnd> {
     }
 }
 
+/// Sets `dict[name] = [f(row) for row in rows]` as a float64 array (moved, not copied).
+fn float_column<T>(d: &Bound<'_, PyDict>, rows: &[T], name: &str, f: impl Fn(&T) -> f64) -> PyResult<()> {
+    d.set_item(name, rows.iter().map(f).collect::<Vec<f64>>().into_pyarray(d.py()))
+}
+
+/// Sets `dict[name]` as an int64 array.
+fn int_column<T>(d: &Bound<'_, PyDict>, rows: &[T], name: &str, f: impl Fn(&T) -> u32) -> PyResult<()> {
+    d.set_item(name, rows.iter().map(|r| f(r) as i64).collect::<Vec<i64>>().into_pyarray(d.py()))
+}
+
 /// The Rust side of `rotchain.Chain`.
 #[pyclass(name = "Chain", module = "rotchain._core", frozen)]
 struct PyChain {
@@ -105,15 +117,13 @@ impl PyChain {
             on_threads(threads, || chain.forward_many(l, t, cc, &tol))
         })?;
         let d = PyDict::new(py);
-        let col = |f: fn(&Controls) -> f64| out.iter().map(f).collect::<Vec<f64>>().into_pyarray(py);
-        d.set_item("r", col(|q| q.r))?;
-        d.set_item("omega", col(|q| q.omega))?;
-        d.set_item("h", col(|q| q.h))?;
-        d.set_item("T", col(|q| q.t))?;
-        d.set_item("max_tension", col(|q| q.max_tension))?;
-        let count = |f: fn(&Controls) -> u32| out.iter().map(|q| f(q) as i64).collect::<Vec<i64>>().into_pyarray(py);
-        d.set_item("crossings", count(|q| q.crossings))?;
-        d.set_item("lobes", count(|q| q.lobes))?;
+        float_column(&d, &out, "r", |q| q.r)?;
+        float_column(&d, &out, "omega", |q| q.omega)?;
+        float_column(&d, &out, "h", |q| q.h)?;
+        float_column(&d, &out, "T", |q| q.t)?;
+        float_column(&d, &out, "max_tension", |q| q.max_tension)?;
+        int_column(&d, &out, "crossings", |q| q.crossings)?;
+        int_column(&d, &out, "lobes", |q| q.lobes)?;
         Ok(d)
     }
 
@@ -222,9 +232,84 @@ impl PyChain {
     }
 }
 
+/// The Rust side of `rotchain.LumpedModel`.
+#[pyclass(name = "LumpedModel", module = "rotchain._core", frozen)]
+struct PyLumpedModel {
+    inner: LumpedModel,
+}
+
+#[pymethods]
+impl PyLumpedModel {
+    /// `air` is `(density, c_f, c_n)` or `None`.
+    #[new]
+    #[pyo3(signature = (chain, links, stiffness, air=None))]
+    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>) -> PyResult<Self> {
+        let air = air.map(|(d, f, n)| Air::new(d, f, n)).transpose().map_err(to_py)?;
+        Ok(PyLumpedModel { inner: LumpedModel::new(chain.inner, links, stiffness, air).map_err(to_py)? })
+    }
+
+    /// The Jacobian at the drag-free equilibrium, a Fortran-ordered array (no copy).
+    fn jacobian<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+        let model = self.inner;
+        let jac = compute(py, || model.equilibrium_jacobian(&model.chain.point(lbar, tbar, c)?))?;
+        let n = jac.nrows();
+        let data: Vec<f64> = (0..n).flat_map(|j| jac.col_as_slice(j).to_vec()).collect();
+        let arr = Array2::from_shape_vec((n, n).f(), data)
+            .map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
+        Ok(arr.into_pyarray(py))
+    }
+
+    /// Eigenvalues of that Jacobian.
+    fn eigenvalues<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64) -> PyResult<Bound<'py, numpy::PyArray1<Complex64>>> {
+        let model = self.inner;
+        let ev = compute(py, || eigenvalues(&model.equilibrium_jacobian(&model.chain.point(lbar, tbar, c)?)?))?;
+        Ok(ev.into_iter().map(|(re, im)| Complex64::new(re, im)).collect::<Vec<_>>().into_pyarray(py))
+    }
+
+    /// `lambda_max` at one cube point.
+    fn lambda_max(&self, py: Python<'_>, lbar: f64, tbar: f64, c: f64) -> PyResult<f64> {
+        let model = self.inner;
+        compute(py, || lambda_max(&model.equilibrium_jacobian(&model.chain.point(lbar, tbar, c)?)?))
+    }
+
+    /// The atlas records of the points `(lbar[i], tbar[i], c[i])`; a dict of arrays.
+    #[pyo3(signature = (lbar, tbar, c, rtol, atol, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn sweep<'py>(
+        &self,
+        py: Python<'py>,
+        lbar: PyReadonlyArray1<'py, f64>,
+        tbar: PyReadonlyArray1<'py, f64>,
+        c: PyReadonlyArray1<'py, f64>,
+        rtol: f64,
+        atol: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (l, t, cc) = (lbar.as_slice()?, tbar.as_slice()?, c.as_slice()?);
+        let model = self.inner;
+        let out: Vec<Record> = compute(py, || {
+            let tol = Tolerance::new(rtol, atol)?;
+            on_threads(threads, || sweep(&model, l, t, cc, &tol))
+        })?;
+        let d = PyDict::new(py);
+        float_column(&d, &out, "lambda_max", |q| q.lambda_max)?;
+        int_column(&d, &out, "crossings", |q| q.crossings)?;
+        int_column(&d, &out, "lobes", |q| q.lobes)?;
+        float_column(&d, &out, "r", |q| q.r)?;
+        float_column(&d, &out, "h", |q| q.h)?;
+        float_column(&d, &out, "r_discrete", |q| q.r_discrete)?;
+        float_column(&d, &out, "h_discrete", |q| q.h_discrete)?;
+        float_column(&d, &out, "omega", |q| q.omega)?;
+        float_column(&d, &out, "T", |q| q.t)?;
+        float_column(&d, &out, "max_tension", |q| q.max_tension)?;
+        Ok(d)
+    }
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyChain>()?;
+    m.add_class::<PyLumpedModel>()?;
     m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
