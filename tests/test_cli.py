@@ -24,3 +24,28 @@ def test_bad_option_is_a_clear_error(tmp_path, capsys):
 def test_python_dash_m(tmp_path):
     r = subprocess.run([sys.executable, "-m", "rotchain", "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("rotchain ")
+
+
+def test_atlas_writes_the_file_the_figures_and_a_summary(tmp_path, capsys):
+    import rotchain
+
+    out, figs = tmp_path / "atlas.h5", tmp_path / "figs"
+    args = ["atlas", "--grid", "5", "4", "4", "--links", "6", "--convergence", "8", "--quiet", "-o", str(out), "--figures", str(figs)]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "grid 5 x 4 x 4 = 80 configurations" in text and "6 links" in text and "recomputed with 12 links" in text
+    atlas = rotchain.Atlas.load(out)
+    assert atlas.shape == (5, 4, 4) and atlas.metadata["links"] == 6
+    assert sorted(p.name for p in figs.iterdir()) == ["lambda_slices.png", "stable_region.png", "stable_shapes.png"]
+
+
+def test_atlas_presets_and_errors(tmp_path, capsys):
+    from rotchain.cli import PRESETS
+
+    assert PRESETS["paper"]["grid"] == (50, 50, 50) and PRESETS["paper"]["links"] == 10
+    assert main(["atlas", "-o", str(tmp_path / "atlas.txt")]) == 2
+    assert "must end in" in capsys.readouterr().err
+    assert main(["atlas", "-o", str(tmp_path / "no" / "atlas.h5")]) == 2
+    assert "not a writable directory" in capsys.readouterr().err
+    assert main(["atlas", "--grid", "3", "3", "3", "--c", "0.1", "1.0", "--quiet", "-o", str(tmp_path / "a.h5")]) == 2
+    assert "c grid" in capsys.readouterr().err

@@ -10,5 +10,19 @@ bottom end is fixed on the rotation axis.
 from ._core import ConvergenceError, __version__
 from .chain import PAPER_STIFFNESS, Chain
 from .configuration import Configuration, LumpedEquilibrium
+from .stability import Air, LumpedModel
+from .atlas import Atlas
+from .sweep import sweep
 
-__all__ = ["Chain", "Configuration", "LumpedEquilibrium", "ConvergenceError", "PAPER_STIFFNESS", "__version__"]
+__all__ = [
+    "Chain",
+    "Configuration",
+    "LumpedEquilibrium",
+    "Air",
+    "LumpedModel",
+    "Atlas",
+    "sweep",
+    "ConvergenceError",
+    "PAPER_STIFFNESS",
+    "__version__",
+]

@@ -1,14 +1,31 @@
-"""The command line: ``rotchain shapes`` (and ``python -m rotchain shapes``)."""
+"""The command line: ``rotchain atlas``, ``rotchain shapes`` (also ``python -m rotchain``)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
+import os
+import pathlib
+
+import numpy as np
+
 from . import __version__, plots
 from ._core import ConvergenceError
 from .chain import PAPER_STIFFNESS, Chain
 from .modes import first_modes
+from .stability import Air, LumpedModel
+from .sweep import sweep
+
+#: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, convergence sample.
+#: "paper" is the paper's sweep at its 10 links (its Tbar axis starts at 0, outside the
+#: open cube, so the 50 points here are its spacing from 0.42 on). "default" doubles the
+#: links, which cuts the verdicts that change at a further doubling from 24% to 5% where
+#: Tbar < 2, and takes a grid that a 2-core machine sweeps in about a minute and a half.
+PRESETS = {
+    "paper": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "convergence": 500},
+    "default": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (40, 40, 40), "links": 20, "convergence": 1000},
+}
 
 
 def _chain_options(p: argparse.ArgumentParser) -> None:
@@ -63,6 +80,31 @@ def _shapes(args) -> int:
     return 0
 
 
+def _atlas(args) -> int:
+    preset = PRESETS[args.preset]
+    grid = args.grid or preset["grid"]
+    axes = {name: np.linspace(*(getattr(args, name) or preset[name]), n) for name, n in zip(("Lbar", "Tbar", "c"), grid)}
+    links = args.links or preset["links"]
+    convergence = preset["convergence"] if args.convergence is None else args.convergence
+    out = pathlib.Path(args.output)
+    if out.suffix.lower() not in (".h5", ".hdf5", ".nc", ".npz"):
+        raise ValueError(f"output {args.output!r} must end in .h5, .hdf5, .nc or .npz")
+    if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
+        raise ValueError(f"cannot write {args.output!r}: {str(out.parent)!r} is not a writable directory")
+    model = LumpedModel(_chain(args), links=links, stiffness=args.stiffness, air=None if args.no_air else Air())
+    atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence)
+    atlas.save(out)
+    print(f"rotchain atlas, preset {args.preset!r}\n{atlas.summary()}\nwritten: {out}")
+    if args.figures:
+        paths = [
+            plots.stable_region(atlas, os.path.join(args.figures, "stable_region.png")),
+            plots.lambda_slices(atlas, os.path.join(args.figures, "lambda_slices.png")),
+            plots.stable_shapes(atlas, model.chain, os.path.join(args.figures, "stable_shapes.png")),
+        ]
+        print("figures: " + ", ".join(paths))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rotchain", description="Rotating chain with bottom end fixed: shapes, stability, planning.")
     p.add_argument("--version", action="version", version=f"rotchain {__version__}")
@@ -76,6 +118,22 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--links", type=int, default=10, help="links of the lumped model drawn beside the shapes")
     s.add_argument("-o", "--output", default="shapes.png", help="PNG file for the figure")
     s.set_defaults(run=_shapes)
+    a = sub.add_parser("atlas", help="sweep the cube for stability, write the atlas and its figures")
+    _chain_options(a)
+    a.add_argument("--preset", choices=sorted(PRESETS), default="default", help="grid, links and check (see the README)")
+    a.add_argument("--grid", type=int, nargs=3, metavar=("NL", "NT", "NC"), help="grid points along Lbar, Tbar, c")
+    a.add_argument("--Lbar", type=float, nargs=2, metavar=("MIN", "MAX"), help="range of Lbar")
+    a.add_argument("--Tbar", type=float, nargs=2, metavar=("MIN", "MAX"), help="range of Tbar")
+    a.add_argument("--c", type=float, nargs=2, metavar=("MIN", "MAX"), help="range of c, inside (0, 1)")
+    a.add_argument("--links", type=int, help="links of the lumped model")
+    a.add_argument("--stiffness", type=float, default=PAPER_STIFFNESS, help="link stiffness (N/m)")
+    a.add_argument("--no-air", action="store_true", help="leave out the aerodynamic forces")
+    a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
+    a.add_argument("--threads", type=int, help="worker threads (default: all cores)")
+    a.add_argument("--quiet", action="store_true", help="no progress bar")
+    a.add_argument("-o", "--output", required=True, help="atlas file: .h5 (netCDF-4 layout) or .npz")
+    a.add_argument("--figures", metavar="DIR", help="directory for the PNG figures")
+    a.set_defaults(run=_atlas)
     return p
 
 
@@ -86,6 +144,9 @@ def main(argv=None) -> int:
     except (ValueError, ConvergenceError) as e:
         print(f"rotchain {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"rotchain {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

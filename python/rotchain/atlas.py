@@ -1,0 +1,169 @@
+"""The stability atlas: what the sweep records on a grid over the cube, and queries on it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The atlas's variables: units and descriptions (they become attributes in the files).
+VARIABLES = {
+    "lambda_max": ("1/s", "largest real part of the eigenvalues of the lumped model's Jacobian"),
+    "crossings": ("1", "axis crossings of the continuous shape (the paper's mode number)"),
+    "lobes": ("1", "half-waves of the continuous shape"),
+    "r": ("m", "signed attachment radius of the continuous shape"),
+    "h": ("m", "height of the top end above the fixed end, continuous shape"),
+    "r_discrete": ("m", "signed attachment radius of the lumped equilibrium"),
+    "h_discrete": ("m", "height of the top node of the lumped equilibrium"),
+    "omega": ("rad/s", "rotation speed"),
+    "T": ("N", "vertical force at the fixed end"),
+    "max_tension": ("N", "largest tension along the continuous shape"),
+}
+
+#: The grid's axes, in the order of the arrays' dimensions.
+AXES = {
+    "Lbar": "L omega^2 / g, dimensionless rotation speed",
+    "Tbar": "T omega^2 / (mu g^2), dimensionless bottom tension",
+    "c": "rho'(0), slope of the chain at the fixed end",
+}
+
+#: Growth rate (1/s) at or below which a configuration counts as stable. It absorbs the
+#: round-off of the eigenvalues (below 1e-9 1/s) without air, where a stable spectrum lies
+#: on the imaginary axis; 1e-6 1/s is an e-folding time of eleven days.
+STABILITY_TOLERANCE = 1e-6
+
+
+class Atlas:
+    """Stability and kinematics of the chain on a grid over the cube ``(Lbar, Tbar, c)``.
+
+    Made by :func:`rotchain.sweep`, read by :meth:`load`. Each variable of
+    :data:`VARIABLES` is an attribute, an array of shape ``(len(Lbar), len(Tbar), len(c))``;
+    ``metadata`` says how it was made (chain, air, links, stiffness, tolerances, rotchain
+    version, date, the convergence check).
+    """
+
+    def __init__(self, Lbar, Tbar, c, data: dict, metadata: dict):
+        self.Lbar, self.Tbar, self.c = (np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c))
+        shape = (self.Lbar.size, self.Tbar.size, self.c.size)
+        missing = set(VARIABLES) - set(data)
+        if missing:
+            raise ValueError(f"atlas data lacks {sorted(missing)}")
+        for name in VARIABLES:
+            arr = np.asarray(data[name])
+            if arr.shape != shape:
+                raise ValueError(f"atlas variable {name} has shape {arr.shape}, expected {shape}")
+            setattr(self, name, arr)
+        self.metadata = dict(metadata)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Grid points along ``(Lbar, Tbar, c)``."""
+        return self.lambda_max.shape
+
+    @property
+    def data(self) -> dict[str, np.ndarray]:
+        """The variables, by name."""
+        return {name: getattr(self, name) for name in VARIABLES}
+
+    @property
+    def stable(self) -> np.ndarray:
+        """Boolean mask of the stable configurations, ``lambda_max <= STABILITY_TOLERANCE``."""
+        return self.lambda_max <= self.metadata.get("stability_tolerance", STABILITY_TOLERANCE)
+
+    def feasible(self, robot) -> np.ndarray:
+        """Boolean mask of the configurations whose controls ``robot(r, omega, h)`` accepts
+        (``robot`` works on arrays: attachment radius ``abs(r)`` in m, rotation speed in
+        rad/s, height in m)."""
+        mask = np.asarray(robot(np.abs(self.r), self.omega, self.h), dtype=bool)
+        if mask.shape != self.shape:
+            raise ValueError(f"robot returned shape {mask.shape}, expected {self.shape}")
+        return mask
+
+    def point(self, index) -> tuple[float, float, float]:
+        """The cube point ``(Lbar, Tbar, c)`` at a grid index ``(i, j, k)``."""
+        i, j, k = index
+        return float(self.Lbar[i]), float(self.Tbar[j]), float(self.c[k])
+
+    def nearest(self, r, omega, h, mask=None) -> tuple[int, int, int]:
+        """Grid index of the configuration whose controls are nearest to
+        ``(abs(r), omega, h)``, optionally among ``mask`` only. Distances are measured in
+        chain lengths for ``r`` and ``h`` and relative to ``omega`` for the speed.
+
+        Several configurations share one control (see :meth:`Chain.solve_controls`); this
+        is the nearest grid point, not the configuration a manipulation path leads to.
+        """
+        length = float(self.metadata["chain"]["length"])
+        d = ((np.abs(self.r) - abs(r)) / length) ** 2 + ((self.omega - omega) / omega) ** 2 + ((self.h - h) / length) ** 2
+        if mask is not None:
+            d = np.where(mask, d, np.inf)
+        flat = int(np.argmin(d))
+        if not np.isfinite(d.flat[flat]):
+            raise ValueError("no grid configuration in the mask")
+        return tuple(int(i) for i in np.unravel_index(flat, self.shape))
+
+    def slice(self, **where) -> dict[str, np.ndarray]:
+        """The variables on the grid plane nearest to one fixed axis value, e.g.
+        ``atlas.slice(Tbar=3.0)``; the dict also holds the two remaining axes and the
+        value actually used."""
+        if len(where) != 1 or next(iter(where)) not in AXES:
+            raise ValueError(f"slice takes one of {list(AXES)}, got {list(where)}")
+        (axis, value), = where.items()
+        dim = list(AXES).index(axis)
+        grid = getattr(self, axis)
+        k = int(np.argmin(np.abs(grid - value)))
+        out = {name: np.take(arr, k, axis=dim) for name, arr in self.data.items()}
+        out["stable"] = np.take(self.stable, k, axis=dim)
+        for other in AXES:
+            if other != axis:
+                out[other] = getattr(self, other)
+        out[axis] = float(grid[k])
+        return out
+
+    def summary(self) -> str:
+        """A few lines for a person: grid, model, stable fraction per mode, convergence."""
+        m = self.metadata
+        lines = [
+            f"grid {self.shape[0]} x {self.shape[1]} x {self.shape[2]} = {self.lambda_max.size} configurations: "
+            f"Lbar {self.Lbar[0]:g}..{self.Lbar[-1]:g}, Tbar {self.Tbar[0]:g}..{self.Tbar[-1]:g}, c {self.c[0]:g}..{self.c[-1]:g}",
+            f"lumped model: {m['links']} links, stiffness {m['stiffness']:g} N/m, air {m['air'] if m['air'] else 'none'}",
+        ]
+        if "seconds" in m:
+            lines.append(f"time: {m['seconds']:.1f} s on {m['threads']} threads")
+        stable = self.stable
+        lines.append(f"stable: {stable.mean():.1%} of the grid")
+        for k in np.unique(self.crossings):
+            mode = self.crossings == k
+            lines.append(f"  crossings {k}: {mode.sum():7d} configurations, {stable[mode].mean():6.1%} stable")
+        conv = m.get("convergence")
+        if conv:
+            lines.append(
+                f"convergence: {conv['sample']} points recomputed with {conv['links']} links: "
+                f"verdict changed at {conv['verdict_changed']:.1%}, median |change of lambda_max| "
+                f"{conv['median_change']:.2e} 1/s"
+            )
+        return "\n".join(lines)
+
+    def to_xarray(self):
+        """The atlas as an ``xarray.Dataset`` (needs xarray)."""
+        import xarray as xr
+
+        dims = tuple(AXES)
+        data_vars = {
+            name: (dims, arr, {"units": VARIABLES[name][0], "long_name": VARIABLES[name][1]}) for name, arr in self.data.items()
+        }
+        coords = {axis: (axis, getattr(self, axis), {"units": "1", "long_name": AXES[axis]}) for axis in AXES}
+        from .storage import flat_metadata
+
+        return xr.Dataset(data_vars, coords=coords, attrs=flat_metadata(self.metadata))
+
+    def save(self, path) -> None:
+        """Writes the atlas to ``path``: HDF5 (netCDF-4 compatible) for ``.h5``/``.nc``, or
+        numpy's ``.npz``. The file appears whole or not at all."""
+        from .storage import save
+
+        save(self, path)
+
+    @classmethod
+    def load(cls, path) -> Atlas:
+        """Reads an atlas written by :meth:`save`."""
+        from .storage import load
+
+        return load(path)

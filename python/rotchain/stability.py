@@ -1,0 +1,87 @@
+"""Stability of steady configurations from the lumped-mass model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from .chain import PAPER_STIFFNESS, Chain, _count
+from .configuration import LumpedEquilibrium
+
+
+@dataclass(frozen=True)
+class Air:
+    """Still air around the chain (the paper's values by default).
+
+    Attributes
+    ----------
+    density : float
+        Air density ``rho_air`` (kg/m^3).
+    c_f : float
+        Skin-friction coefficient of a link.
+    c_n : float
+        Cross-flow coefficient: a link's drag coefficient is ``c_f + c_n sin^3(xi)`` and its
+        lift coefficient ``c_n sin^2(xi) cos(xi)``, ``xi`` the angle between the link and
+        the airspeed.
+    """
+
+    density: float = 1.225
+    c_f: float = 0.038
+    c_n: float = 1.17
+
+
+class LumpedModel:
+    """The chain as ``links`` point masses joined by springs, in the frame rotating with it.
+
+    Interior nodes have mass ``mu L / links``; the fixed end and the top (held by the robot)
+    do not move. The forces are gravity, the springs (``stiffness`` in N/m, per link), the
+    centrifugal and Coriolis forces, and, unless ``air`` is None, the drag and lift of
+    still air on each link.
+
+    The state is ``[x_1 .. x_{N-1}, xdot_1 .. xdot_{N-1}]`` (positions in m, velocities in
+    m/s, three coordinates each); :meth:`jacobian` is the closed-form Jacobian of its
+    first-order dynamics at the drag-free equilibrium, and the configuration is
+    asymptotically stable when :meth:`lambda_max`, the largest real part of its eigenvalues
+    (1/s), is not positive.
+
+    >>> model = LumpedModel(Chain(), links=10)
+    >>> model.jacobian(3.0, 2.0, 0.3).shape
+    (54, 54)
+    >>> -1e-3 < model.lambda_max(3.0, 2.0, 0.3) < 0     # air damps a stable bow
+    True
+    >>> model.lambda_max(12.0, 1.0, 0.5) > 0.1           # this S-shape is unstable
+    True
+    """
+
+    def __init__(self, chain: Chain, links=10, stiffness=PAPER_STIFFNESS, air: Air | None = Air()):
+        self.chain = chain
+        self.links = _count("links", links, 2)
+        self.stiffness = float(stiffness)
+        self.air = air
+        core_air = None if air is None else (float(air.density), float(air.c_f), float(air.c_n))
+        self._core = _core.LumpedModel(chain._core, self.links, self.stiffness, core_air)
+
+    def __repr__(self) -> str:
+        return f"LumpedModel({self.chain!r}, links={self.links}, stiffness={self.stiffness}, air={self.air!r})"
+
+    def with_links(self, links: int) -> LumpedModel:
+        """The same model with another number of links."""
+        return LumpedModel(self.chain, links, self.stiffness, self.air)
+
+    def equilibrium(self, Lbar, Tbar, c) -> LumpedEquilibrium:
+        """The drag-free equilibrium at ``(Lbar, Tbar, c)`` (see :meth:`Chain.lumped`)."""
+        return self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness)
+
+    def jacobian(self, Lbar, Tbar, c) -> np.ndarray:
+        """The Jacobian ``df/dy`` (shape ``(6 (N-1), 6 (N-1))``) at the equilibrium."""
+        return self._core.jacobian(float(Lbar), float(Tbar), float(c))
+
+    def eigenvalues(self, Lbar, Tbar, c) -> np.ndarray:
+        """Eigenvalues of :meth:`jacobian` (1/s), complex."""
+        return self._core.eigenvalues(float(Lbar), float(Tbar), float(c))
+
+    def lambda_max(self, Lbar, Tbar, c) -> float:
+        """The largest real part of the eigenvalues (1/s)."""
+        return self._core.lambda_max(float(Lbar), float(Tbar), float(c))

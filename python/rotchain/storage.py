@@ -1,0 +1,141 @@
+"""Atlas files: HDF5 laid out as netCDF-4 (readable by xarray and netCDF tools), and npz.
+
+Both hold the three axes, the variables with their units and descriptions, and the
+metadata. Files are written to a temporary name beside the target and renamed into place,
+so a crash never leaves a half-written file under the final name.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import tempfile
+import zipfile
+
+import numpy as np
+
+from .atlas import AXES, VARIABLES, Atlas
+
+FORMAT = "rotchain-atlas"
+#: Bumped when the layout changes incompatibly; files of other versions are refused.
+FORMAT_VERSION = 1
+HDF5_SUFFIXES = (".h5", ".hdf5", ".nc")
+
+
+def flat_metadata(metadata: dict) -> dict:
+    """Metadata as file attributes: scalars and strings stay, the rest becomes JSON."""
+    out = {}
+    for key, value in metadata.items():
+        out[key] = value if isinstance(value, (str, int, float)) and not isinstance(value, bool) else json.dumps(value)
+    return out
+
+
+def _unflatten(attrs) -> dict:
+    out = {}
+    for key, value in attrs.items():
+        if isinstance(value, bytes):
+            value = value.decode()
+        if isinstance(value, np.generic):
+            value = value.item()
+        if isinstance(value, str) and value[:1] in "{[" or value in ("null", "true", "false"):
+            try:
+                value = json.loads(value)
+            except (TypeError, ValueError):
+                pass
+        out[key] = value
+    return out
+
+
+def _kind(path: pathlib.Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix in HDF5_SUFFIXES:
+        return "hdf5"
+    if suffix == ".npz":
+        return "npz"
+    raise ValueError(f"atlas file {str(path)!r} must end in one of {HDF5_SUFFIXES + ('.npz',)}")
+
+
+def save(atlas: Atlas, path) -> None:
+    path = pathlib.Path(path)
+    kind = _kind(path)
+    directory = path.parent if str(path.parent) else pathlib.Path(".")
+    if not directory.is_dir():
+        raise ValueError(f"cannot write {str(path)!r}: directory {str(directory)!r} does not exist")
+    meta = {"format": FORMAT, "format_version": FORMAT_VERSION, **atlas.metadata}
+    try:
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{path.name}.", suffix=".part")
+    except OSError as e:
+        raise ValueError(f"cannot write {str(path)!r}: {e.strerror}") from None
+    os.close(fd)
+    try:
+        if kind == "hdf5":
+            _write_hdf5(atlas, tmp, meta)
+        else:
+            _write_npz(atlas, tmp, meta)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def _write_hdf5(atlas: Atlas, tmp: str, meta: dict) -> None:
+    import h5py
+
+    with h5py.File(tmp, "w") as f:
+        for axis, description in AXES.items():
+            ds = f.create_dataset(axis, data=getattr(atlas, axis))
+            ds.make_scale(axis)
+            ds.attrs["units"] = "1"
+            ds.attrs["long_name"] = description
+        for name, arr in atlas.data.items():
+            ds = f.create_dataset(name, data=arr, compression="gzip", shuffle=True)
+            for dim, axis in enumerate(AXES):
+                ds.dims[dim].attach_scale(f[axis])
+            ds.attrs["units"], ds.attrs["long_name"] = VARIABLES[name]
+        for key, value in flat_metadata(meta).items():
+            f.attrs[key] = value
+
+
+def _write_npz(atlas: Atlas, tmp: str, meta: dict) -> None:
+    arrays = {axis: getattr(atlas, axis) for axis in AXES} | atlas.data
+    with open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **arrays, __metadata__=np.array(json.dumps(meta)))
+
+
+def _check(meta: dict, path) -> dict:
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{str(path)!r} is not a rotchain atlas")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise ValueError(
+            f"{str(path)!r} is a rotchain atlas of format version {meta.get('format_version')}; "
+            f"this rotchain reads version {FORMAT_VERSION}"
+        )
+    return {k: v for k, v in meta.items() if k not in ("format", "format_version")}
+
+
+def load(path) -> Atlas:
+    path = pathlib.Path(path)
+    kind = _kind(path)
+    if not path.is_file():
+        raise ValueError(f"no atlas file {str(path)!r}")
+    try:
+        if kind == "hdf5":
+            import h5py
+
+            with h5py.File(path, "r") as f:
+                meta = _check(_unflatten(f.attrs), path)
+                axes = [f[a][()] for a in AXES]
+                data = {name: f[name][()] for name in VARIABLES}
+        else:
+            with np.load(path, allow_pickle=False) as z:
+                if "__metadata__" not in z.files:
+                    raise ValueError(f"{str(path)!r} is not a rotchain atlas")
+                meta = _check(json.loads(str(z["__metadata__"])), path)
+                axes = [z[a] for a in AXES]
+                data = {name: z[name] for name in VARIABLES}
+    except (OSError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        # A corrupted or truncated file: h5py raises OSError, numpy BadZipFile or EOFError,
+        # and a file missing a variable KeyError.
+        raise ValueError(f"{str(path)!r} is not a readable rotchain atlas: {e}") from None
+    return Atlas(*axes, data, meta)

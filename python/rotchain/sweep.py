@@ -1,0 +1,134 @@
+"""The parallel stability sweep over the cube, with a progress bar and a convergence check."""
+
+from __future__ import annotations
+
+import datetime
+import os
+import time
+
+import numpy as np
+
+from . import __version__
+from .atlas import STABILITY_TOLERANCE, VARIABLES, Atlas
+from .chain import _count
+from .stability import LumpedModel
+
+#: Seconds of work per call into Rust: short enough that Ctrl-C (which Python acts on
+#: between calls) stops a sweep within a second, long enough that the calls cost nothing.
+CHUNK_SECONDS = 0.25
+
+
+def _axis(name: str, values, lo: float, hi: float) -> np.ndarray:
+    a = np.asarray(values, dtype=np.float64)
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"{name} grid must be a non-empty 1-D array, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} grid has non-finite values")
+    if a.size > 1 and not np.all(np.diff(a) > 0):
+        raise ValueError(f"{name} grid must be strictly increasing")
+    if a[0] <= lo or a[-1] >= hi:
+        raise ValueError(f"{name} grid runs from {a[0]:g} to {a[-1]:g}, outside its allowed range ({lo:g}, {hi:g})")
+    return a
+
+
+def _run(model: LumpedModel, points, threads, rtol, atol, bar) -> dict[str, np.ndarray]:
+    """Records of the flat points, computed in chunks of about CHUNK_SECONDS."""
+    n = points[0].size
+    out = {name: np.empty(n, dtype=np.int64 if name in ("crossings", "lobes") else np.float64) for name in VARIABLES}
+    done, chunk = 0, 16
+    while done < n:
+        stop = min(n, done + chunk)
+        t0 = time.perf_counter()
+        part = model._core.sweep(*(p[done:stop] for p in points), rtol, atol, threads)
+        elapsed = time.perf_counter() - t0
+        for name in VARIABLES:
+            out[name][done:stop] = part[name]
+        bar.update(stop - done)
+        done = stop
+        chunk = int(np.clip(chunk * CHUNK_SECONDS / max(elapsed, 1e-6), 16, 1 << 20))
+    return out
+
+
+def sweep(
+    model: LumpedModel,
+    Lbar,
+    Tbar,
+    c,
+    threads=None,
+    progress=True,
+    convergence=0,
+    seed=0,
+    rtol=1e-10,
+    atol=1e-12,
+) -> Atlas:
+    """The stability atlas of ``model`` on the grid ``Lbar x Tbar x c`` (1-D, strictly
+    increasing, inside the cube).
+
+    Every grid point gets the continuous shape's controls and modes, the lumped
+    equilibrium's top, and ``lambda_max`` of the lumped model there (see
+    :data:`rotchain.atlas.VARIABLES`). Points are computed in parallel on ``threads``
+    threads (default: all cores) without the GIL; the result does not depend on the number
+    of threads. ``progress`` shows a progress bar on the terminal; Ctrl-C stops the sweep
+    within a second (``KeyboardInterrupt``).
+
+    ``convergence`` > 0 recomputes that many random grid points (``seed``) with twice the
+    links and records, in ``atlas.metadata["convergence"]``, the fraction whose
+    stable/unstable verdict changes and the median change of ``lambda_max``.
+
+    >>> from rotchain import Chain, LumpedModel
+    >>> atlas = sweep(LumpedModel(Chain()), [2.0, 20.0], [0.5, 5.0], [0.2, 0.6], progress=False)
+    >>> atlas.shape, atlas.lambda_max.dtype
+    ((2, 2, 2), dtype('float64'))
+    """
+    from tqdm.auto import tqdm
+
+    top = model.chain.fixed_end == "top"
+    axes = [_axis("Lbar", Lbar, 0.0, np.inf), _axis("Tbar", Tbar, 0.0, np.inf), _axis("c", c, 0.0, 1.0)]
+    if top and axes[1][0] <= axes[0][-1]:
+        raise ValueError(
+            f"Tbar grid starts at {axes[1][0]:g}; with the top end fixed every Tbar must exceed every Lbar "
+            f"(up to {axes[0][-1]:g}), or the tension goes slack"
+        )
+    if threads is not None:
+        threads = _count("threads", threads, 1)
+    convergence = _count("convergence", convergence, 0)
+    shape = tuple(a.size for a in axes)
+    points = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
+    n = points[0].size
+    started = time.perf_counter()
+    with tqdm(total=n + convergence, unit="config", disable=not progress, desc="sweep", smoothing=0.1) as bar:
+        flat = _run(model, points, threads, rtol, atol, bar)
+        check = None
+        if convergence:
+            rng = np.random.default_rng(seed)
+            pick = np.sort(rng.choice(n, size=min(convergence, n), replace=False))
+            finer = model.with_links(2 * model.links)
+            bar.set_description(f"check with {finer.links} links")
+            fine = _run(finer, [p[pick] for p in points], threads, rtol, atol, bar)["lambda_max"]
+            coarse = flat["lambda_max"][pick]
+            changed = (coarse <= STABILITY_TOLERANCE) != (fine <= STABILITY_TOLERANCE)
+            check = {
+                "links": finer.links,
+                "sample": int(pick.size),
+                "seed": int(seed),
+                "verdict_changed": float(changed.mean()),
+                "median_change": float(np.median(np.abs(fine - coarse))),
+            }
+    seconds = time.perf_counter() - started
+    chain, air = model.chain, model.air
+    metadata = {
+        "chain": {"length": chain.length, "density": chain.density, "diameter": chain.diameter, "g": chain.g, "fixed_end": chain.fixed_end},
+        "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
+        "links": model.links,
+        "stiffness": model.stiffness,
+        "rtol": float(rtol),
+        "atol": float(atol),
+        "stability_tolerance": STABILITY_TOLERANCE,
+        "rotchain_version": __version__,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "seconds": seconds,
+        "threads": threads or os.cpu_count(),
+        "convergence": check,
+    }
+    data = {name: arr.reshape(shape) for name, arr in flat.items()}
+    return Atlas(*axes, data, metadata)

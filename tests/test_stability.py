@@ -1,0 +1,71 @@
+"""The lumped model's Jacobian and eigenvalues, from Python."""
+
+import numpy as np
+import pytest
+
+import rotchain
+
+
+@pytest.fixture(scope="module")
+def model(chain):
+    return rotchain.LumpedModel(chain, links=10)
+
+
+def test_jacobian_has_the_first_order_structure(model):
+    J = model.jacobian(3.0, 2.0, 0.3)
+    n = 3 * (model.links - 1)
+    assert J.shape == (2 * n, 2 * n)
+    assert np.array_equal(J[:n, :n], np.zeros((n, n))) and np.array_equal(J[:n, n:], np.eye(n))
+    # Position block: block tridiagonal; velocity block: block diagonal.
+    K, D = J[n:, :n], J[n:, n:]
+    for i in range(model.links - 1):
+        for j in range(model.links - 1):
+            if abs(i - j) > 1:
+                assert not K[3 * i : 3 * i + 3, 3 * j : 3 * j + 3].any()
+            if i != j:
+                assert not D[3 * i : 3 * i + 3, 3 * j : 3 * j + 3].any()
+
+
+def test_eigenvalues_and_lambda_max_agree(model):
+    ev = model.eigenvalues(3.0, 2.0, 0.3)
+    assert ev.dtype == np.complex128 and ev.size == 54
+    assert model.lambda_max(3.0, 2.0, 0.3) == ev.real.max()
+    # numpy's LAPACK gives the same spectrum of the same matrix, up to its round-off.
+    ref = np.linalg.eigvals(model.jacobian(3.0, 2.0, 0.3))
+    assert abs(ref.real.max() - ev.real.max()) < 1e-5
+
+
+def test_without_air_the_spectrum_is_gyroscopic_conservative(chain):
+    dry = rotchain.LumpedModel(chain, links=12, air=None)
+    ev = dry.eigenvalues(3.0, 2.0, 0.3)
+    scale = np.abs(ev).max()
+    for lam in ev:
+        assert np.min(np.abs(ev + np.conj(lam))) < 1e-9 * scale
+    assert abs(dry.lambda_max(3.0, 2.0, 0.3)) < 1e-9
+
+
+def test_air_damps_stable_and_not_unstable_configurations(model):
+    assert -1e-2 < model.lambda_max(3.0, 2.0, 0.3) < 0
+    assert model.lambda_max(12.0, 1.0, 0.5) > 0.1
+
+
+def test_equilibrium_is_the_chains(model, chain):
+    eq = model.equilibrium(3.0, 2.0, 0.3)
+    ref = chain.lumped(3.0, 2.0, 0.3, links=10)
+    assert np.array_equal(eq.positions, ref.positions)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [({"links": 1}, "links"), ({"stiffness": -1.0}, "stiffness"), ({"air": rotchain.Air(density=-1.0)}, "density"), ({"air": rotchain.Air(c_n=np.nan)}, "c_n")],
+)
+def test_bad_models(chain, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        rotchain.LumpedModel(chain, **kwargs)
+
+
+def test_bad_points(model):
+    with pytest.raises(ValueError, match="c = 1.2"):
+        model.lambda_max(3.0, 2.0, 1.2)
+    with pytest.raises(ValueError, match="Tbar"):
+        model.jacobian(3.0, -2.0, 0.3)
