@@ -1,0 +1,32 @@
+//! Per-configuration cost of stability: the Jacobian, its eigenvalues, and the whole atlas
+//! record (shape, equilibrium, Jacobian, eigenvalues), for N = 10, 20, 40, 80 links.
+//! Run with `cargo bench --bench stability`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use rotchain::dynamics::{eigenvalues, Air, LumpedModel, State};
+use rotchain::lumped::PAPER_STIFFNESS;
+use rotchain::sweep::record;
+use rotchain::{Chain, Tolerance};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn bench(cr: &mut Criterion) {
+    let chain = Chain::default();
+    let p = chain.point(17.0, 0.3, 0.4).unwrap();
+    let tol = Tolerance::default();
+    let mut g = cr.benchmark_group("stability");
+    g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    for n in [10usize, 20, 40, 80] {
+        let model = LumpedModel::new(chain, n, PAPER_STIFFNESS, Some(Air::default())).unwrap();
+        let eq = model.equilibrium(&p).unwrap();
+        let (state, tensions) = (State::at_rest(&eq), eq.tensions());
+        g.bench_with_input(BenchmarkId::new("jacobian", n), &n, |b, _| b.iter(|| model.jacobian(eq.omega, black_box(&state), &tensions)));
+        let jac = model.jacobian(eq.omega, &state, &tensions);
+        g.bench_with_input(BenchmarkId::new("eigenvalues", n), &n, |b, _| b.iter(|| eigenvalues(black_box(&jac))));
+        g.bench_with_input(BenchmarkId::new("record", n), &n, |b, _| b.iter(|| record(&model, black_box(&p), &tol)));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
