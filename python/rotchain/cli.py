@@ -21,7 +21,7 @@ from .sweep import sweep
 #: "paper" is the paper's sweep at its 10 links (its Tbar axis starts at 0, outside the
 #: open cube, so the 50 points here are its spacing from 0.42 on). "default" doubles the
 #: links, which cuts the verdicts that change at a further doubling from 24% to 5% where
-#: Tbar < 2, and takes a grid that a 2-core machine sweeps in about a minute and a half.
+#: Tbar < 2, and takes a grid that a 2-core machine sweeps in about two minutes.
 PRESETS = {
     "paper": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "convergence": 500},
     "default": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (40, 40, 40), "links": 20, "convergence": 1000},
