@@ -19,6 +19,7 @@ use crate::chain::Chain;
 use crate::error::{check_open, Error, Result};
 use crate::lumped::{equilibrium, Equilibrium};
 use crate::shape::Point;
+use faer::linalg::solvers::Solve;
 use faer::Mat;
 use nalgebra::{Matrix3, Vector3};
 
@@ -52,6 +53,16 @@ impl Air {
     }
 }
 
+/// Where the Jacobian is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Linearisation {
+    /// At the drag-free planar equilibrium of the recursion (the paper's choice): with air
+    /// it is not an equilibrium, drag makes the chain lag out of its plane.
+    DragFree,
+    /// At the exact equilibrium with air, found by Newton's method from the drag-free one.
+    WithAir,
+}
+
 /// The lumped model of a chain: `links` springs of stiffness `stiffness`, in `air`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LumpedModel {
@@ -63,6 +74,8 @@ pub struct LumpedModel {
     pub stiffness: f64,
     /// The air, or `None` for no aerodynamic forces.
     pub air: Option<Air>,
+    /// Which equilibrium the stability analysis linearises about.
+    pub linearisation: Linearisation,
 }
 
 /// The air force on a link `l` moving at airspeed `v`, and its derivatives.
@@ -145,7 +158,12 @@ impl LumpedModel {
     pub fn new(chain: Chain, links: usize, stiffness: f64, air: Option<Air>) -> Result<Self> {
         crate::error::check_count("links", links, 2, crate::lumped::MAX_LINKS)?;
         check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
-        Ok(LumpedModel { chain, links, stiffness, air })
+        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree })
+    }
+
+    /// The same model, linearised about the given equilibrium.
+    pub fn linearised_about(self, linearisation: Linearisation) -> Self {
+        LumpedModel { linearisation, ..self }
     }
 
     /// Interior node mass `mu L / N`.
@@ -254,11 +272,66 @@ impl LumpedModel {
         }
     }
 
-    /// The Jacobian at the drag-free equilibrium of a cube point, with the recursion's
-    /// tensions.
+    /// The exact equilibrium with air at a cube point: the interior nodes where the
+    /// accelerations vanish, by Newton's method from the drag-free equilibrium (whose top
+    /// node, held by the robot, stays where it is). Returns the state and the link
+    /// tensions, which here come from the stretches.
+    pub fn air_equilibrium(&self, p: &Point) -> Result<(State, Vec<f64>, f64)> {
+        self.air_equilibrium_from(&self.equilibrium(p)?, p)
+    }
+
+    /// [`LumpedModel::air_equilibrium`], starting from the drag-free equilibrium `eq` of `p`.
+    fn air_equilibrium_from(&self, eq: &Equilibrium, p: &Point) -> Result<(State, Vec<f64>, f64)> {
+        let omega = eq.omega;
+        let mut state = State::at_rest(eq);
+        let dim = 3 * (self.links - 1);
+        // The tensions here come from the stretches, which carry round-off of about 1e-8 of
+        // a node's weight (MODEL.md): Newton converges until the residual stalls at that
+        // floor. Accept a stalled residual below 1e-6 of g.
+        let accept = 1e-6 * self.chain.g;
+        let mut last = f64::INFINITY;
+        for _ in 0..50 {
+            let tensions = self.stretch_tensions(&state.positions);
+            let acc = self.accelerations(omega, &state, &tensions);
+            let worst = acc.iter().map(|a| a.amax()).fold(0.0, f64::max);
+            if worst <= accept && worst > 0.5 * last || worst == 0.0 {
+                return Ok((state, tensions, omega));
+            }
+            last = worst;
+            let jac = self.jacobian(omega, &state, &tensions);
+            let k = jac.submatrix(dim, 0, dim, dim).to_owned();
+            let rhs = Mat::from_fn(dim, 1, |i, _| -acc[i / 3][i % 3]);
+            let step = k.partial_piv_lu().solve(&rhs);
+            let mut size = 0.0f64;
+            for i in 0..dim {
+                state.positions[1 + i / 3][i % 3] += step[(i, 0)];
+                size = size.max(step[(i, 0)].abs());
+            }
+            if !size.is_finite() {
+                break;
+            }
+        }
+        Err(Error::NotConverged(format!(
+            "equilibrium with air at (Lbar, Tbar, c) = ({}, {}, {}) after 50 Newton steps",
+            p.lbar, p.tbar, p.c
+        )))
+    }
+
+    /// The Jacobian at the equilibrium of a cube point that [`LumpedModel::linearisation`]
+    /// names: the drag-free one with the recursion's tensions, or the one with air.
     pub fn equilibrium_jacobian(&self, p: &Point) -> Result<Mat<f64>> {
-        let eq = self.equilibrium(p)?;
-        Ok(self.jacobian(eq.omega, &State::at_rest(&eq), &eq.tensions()))
+        self.jacobian_from(&self.equilibrium(p)?, p)
+    }
+
+    /// [`LumpedModel::equilibrium_jacobian`], given the drag-free equilibrium `eq` of `p`.
+    pub fn jacobian_from(&self, eq: &Equilibrium, p: &Point) -> Result<Mat<f64>> {
+        match self.linearisation {
+            Linearisation::DragFree => Ok(self.jacobian(eq.omega, &State::at_rest(eq), &eq.tensions())),
+            Linearisation::WithAir => {
+                let (state, tensions, omega) = self.air_equilibrium_from(eq, p)?;
+                Ok(self.jacobian(omega, &state, &tensions))
+            }
+        }
     }
 }
 
@@ -531,6 +604,45 @@ mod tests {
         let p = Chain::default().point(3.0, 2.0, 0.3).unwrap();
         let lm = lambda_max(&model(10, Some(Air::default())).equilibrium_jacobian(&p).unwrap()).unwrap();
         assert!(lm < 0.0 && lm > -1e-1, "lambda_max {lm}");
+    }
+
+    #[test]
+    fn equilibrium_with_air_balances_every_node() {
+        let m = model(20, Some(Air::default()));
+        for (l, t, c) in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (25.0, 8.0, 0.8)] {
+            let p = m.chain.point(l, t, c).unwrap();
+            let (state, tensions, omega) = m.air_equilibrium(&p).unwrap();
+            let worst = m.accelerations(omega, &state, &tensions).iter().map(|a| a.norm()).fold(0.0, f64::max);
+            assert!(worst < 1e-6 * m.chain.g, "residual {worst}");
+            // Drag moves the chain slightly out of its plane. A single bow (the first point)
+            // trails its motion at every node; in an S one part's drag can carry another along.
+            let eq = m.equilibrium(&p).unwrap();
+            for i in 1..20 {
+                let x = eq.positions[i];
+                let moved = state.positions[i] - x;
+                if l == 3.0 {
+                    assert!(Vector3::new(-x[1], x[0], 0.0).dot(&moved) < 0.0, "node {i} leads: {moved:?}");
+                }
+                assert!(moved.norm() < 0.01 * m.chain.length, "node {i} moved {}", moved.norm());
+            }
+            assert_eq!(state.positions[20], eq.positions[20]);
+        }
+        // Without air the drag-free equilibrium is already exact.
+        let dry = model(20, None);
+        let p = dry.chain.point(3.0, 2.0, 0.3).unwrap();
+        let (state, _, _) = dry.air_equilibrium(&p).unwrap();
+        let eq = dry.equilibrium(&p).unwrap();
+        let moved = (1..20).map(|i| (state.positions[i] - eq.positions[i]).norm()).fold(0.0, f64::max);
+        assert!(moved < 1e-12, "moved {moved}");
+    }
+
+    #[test]
+    fn linearising_about_the_air_equilibrium_changes_little_where_stable() {
+        let m = model(10, Some(Air::default()));
+        let p = m.chain.point(3.0, 2.0, 0.3).unwrap();
+        let a = lambda_max(&m.equilibrium_jacobian(&p).unwrap()).unwrap();
+        let b = lambda_max(&m.linearised_about(Linearisation::WithAir).equilibrium_jacobian(&p).unwrap()).unwrap();
+        assert!(a < 0.0 && b < 0.0 && (a - b).abs() < 0.5 * a.abs(), "{a} vs {b}");
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! Rust buffers (no copy).
 
 use crate::chain::{Chain, Controls};
-use crate::dynamics::{eigenvalues, lambda_max, Air, LumpedModel};
+use crate::dynamics::{eigenvalues, lambda_max, Air, Linearisation, LumpedModel};
 use crate::sweep::{sweep, Record};
 use crate::error::{Error, Result};
 use crate::inverse::{solve_controls, Search};
@@ -81,6 +81,13 @@ fn float_column<T>(d: &Bound<'_, PyDict>, rows: &[T], name: &str, f: impl Fn(&T)
 /// Sets `dict[name]` as an int64 array.
 fn int_column<T>(d: &Bound<'_, PyDict>, rows: &[T], name: &str, f: impl Fn(&T) -> u32) -> PyResult<()> {
     d.set_item(name, rows.iter().map(|r| f(r) as i64).collect::<Vec<i64>>().into_pyarray(d.py()))
+}
+
+/// Node positions as an `(N+1, 3)` array.
+fn positions_array<'py>(py: Python<'py>, x: &[nalgebra::Vector3<f64>]) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let flat: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    let arr = Array2::from_shape_vec((x.len(), 3), flat).map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
+    Ok(arr.into_pyarray(py))
 }
 
 /// The Rust side of `rotchain.Chain`.
@@ -218,11 +225,8 @@ impl PyChain {
         let chain = self.inner;
         let eq = compute(py, || equilibrium(&chain, &chain.point(lbar, tbar, c)?, links, stiffness))?;
         let residual = eq.residual(&chain);
-        let flat: Vec<f64> = eq.positions.iter().flat_map(|x| [x[0], x[1], x[2]]).collect();
-        let positions = Array2::from_shape_vec((eq.positions.len(), 3), flat)
-            .map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
         let d = PyDict::new(py);
-        d.set_item("positions", positions.into_pyarray(py))?;
+        d.set_item("positions", positions_array(py, &eq.positions)?)?;
         d.set_item("tensions", eq.tensions().into_pyarray(py))?;
         d.set_item("mass", eq.mass)?;
         d.set_item("rest_length", eq.rest_length)?;
@@ -240,12 +244,30 @@ struct PyLumpedModel {
 
 #[pymethods]
 impl PyLumpedModel {
-    /// `air` is `(density, c_f, c_n)` or `None`.
+    /// `air` is `(density, c_f, c_n)` or `None`; `with_air` linearises about the exact
+    /// equilibrium with air instead of the drag-free one.
     #[new]
-    #[pyo3(signature = (chain, links, stiffness, air=None))]
-    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>) -> PyResult<Self> {
+    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false))]
+    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool) -> PyResult<Self> {
         let air = air.map(|(d, f, n)| Air::new(d, f, n)).transpose().map_err(to_py)?;
-        Ok(PyLumpedModel { inner: LumpedModel::new(chain.inner, links, stiffness, air).map_err(to_py)? })
+        let model = LumpedModel::new(chain.inner, links, stiffness, air).map_err(to_py)?;
+        let lin = if with_air { Linearisation::WithAir } else { Linearisation::DragFree };
+        Ok(PyLumpedModel { inner: model.linearised_about(lin) })
+    }
+
+    /// The exact equilibrium with air: positions `(N+1, 3)`, stretch tensions, residual.
+    fn air_equilibrium<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64) -> PyResult<Bound<'py, PyDict>> {
+        let model = self.inner;
+        let (state, tensions, omega) = compute(py, || model.air_equilibrium(&model.chain.point(lbar, tbar, c)?))?;
+        let residual = model.accelerations(omega, &state, &tensions).iter().map(|a| a.norm()).fold(0.0, f64::max) / model.chain.g;
+        let d = PyDict::new(py);
+        d.set_item("positions", positions_array(py, &state.positions)?)?;
+        d.set_item("tensions", tensions.into_pyarray(py))?;
+        d.set_item("mass", model.mass())?;
+        d.set_item("rest_length", model.chain.length / model.links as f64)?;
+        d.set_item("omega", omega)?;
+        d.set_item("residual", residual)?;
+        Ok(d)
     }
 
     /// The Jacobian at the drag-free equilibrium, a Fortran-ordered array (no copy).

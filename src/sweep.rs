@@ -37,9 +37,8 @@ pub fn record(model: &LumpedModel, p: &Point, tol: &Tolerance) -> Result<Record>
     let q = model.chain.forward(p, tol)?;
     let eq = model.equilibrium(p)?;
     let top = eq.top();
-    let jac = model.jacobian(eq.omega, &crate::dynamics::State::at_rest(&eq), &eq.tensions());
     Ok(Record {
-        lambda_max: lambda_max(&jac)?,
+        lambda_max: lambda_max(&model.jacobian_from(&eq, p)?)?,
         crossings: q.crossings,
         lobes: q.lobes,
         r: q.r,

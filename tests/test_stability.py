@@ -69,3 +69,17 @@ def test_bad_points(model):
         model.lambda_max(3.0, 2.0, 1.2)
     with pytest.raises(ValueError, match="Tbar"):
         model.jacobian(3.0, -2.0, 0.3)
+
+
+def test_linearising_about_the_equilibrium_with_air(chain):
+    exact = rotchain.LumpedModel(chain, links=10, equilibrium="with_air")
+    eq = exact.equilibrium(3.0, 2.0, 0.3)
+    assert eq.residual < 1e-6 and np.any(eq.positions[1:-1, 1] != 0.0)  # trails out of plane
+    planar = rotchain.LumpedModel(chain, links=10).equilibrium(3.0, 2.0, 0.3)
+    assert np.array_equal(eq.positions[-1], planar.positions[-1])  # the robot holds the top
+    a, b = rotchain.LumpedModel(chain, links=10).lambda_max(3.0, 2.0, 0.3), exact.lambda_max(3.0, 2.0, 0.3)
+    assert a < 0 and b < 0 and a != b
+    atlas = rotchain.sweep(exact, [3.0, 12.0], [2.0], [0.3, 0.5], progress=False)
+    assert atlas.metadata["equilibrium"] == "with_air" and atlas.lambda_max[0, 0, 0] == b
+    with pytest.raises(ValueError, match="equilibrium"):
+        rotchain.LumpedModel(chain, equilibrium="magic")

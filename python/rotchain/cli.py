@@ -91,7 +91,13 @@ def _atlas(args) -> int:
         raise ValueError(f"output {args.output!r} must end in .h5, .hdf5, .nc or .npz")
     if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
         raise ValueError(f"cannot write {args.output!r}: {str(out.parent)!r} is not a writable directory")
-    model = LumpedModel(_chain(args), links=links, stiffness=args.stiffness, air=None if args.no_air else Air())
+    model = LumpedModel(
+        _chain(args),
+        links=links,
+        stiffness=args.stiffness,
+        air=None if args.no_air else Air(),
+        equilibrium="with_air" if args.air_equilibrium else "drag-free",
+    )
     atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence)
     atlas.save(out)
     print(f"rotchain atlas, preset {args.preset!r}\n{atlas.summary()}\nwritten: {out}")
@@ -128,6 +134,7 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--links", type=int, help="links of the lumped model")
     a.add_argument("--stiffness", type=float, default=PAPER_STIFFNESS, help="link stiffness (N/m)")
     a.add_argument("--no-air", action="store_true", help="leave out the aerodynamic forces")
+    a.add_argument("--air-equilibrium", action="store_true", help="linearise about the exact equilibrium with air (Newton) instead of the drag-free one")
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
     a.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     a.add_argument("--quiet", action="store_true", help="no progress bar")

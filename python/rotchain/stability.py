@@ -11,6 +11,10 @@ from .chain import PAPER_STIFFNESS, Chain, _count
 from .configuration import LumpedEquilibrium
 
 
+#: Where the Jacobian may be evaluated.
+EQUILIBRIA = ("drag-free", "with_air")
+
+
 @dataclass(frozen=True)
 class Air:
     """Still air around the chain (the paper's values by default).
@@ -40,6 +44,10 @@ class LumpedModel:
     centrifugal and Coriolis forces, and, unless ``air`` is None, the drag and lift of
     still air on each link.
 
+    The Jacobian is evaluated at the drag-free planar equilibrium, as in the paper
+    (``equilibrium="drag-free"``), or at the exact equilibrium with air
+    (``equilibrium="with_air"``).
+
     The state is ``[x_1 .. x_{N-1}, xdot_1 .. xdot_{N-1}]`` (positions in m, velocities in
     m/s, three coordinates each); :meth:`jacobian` is the closed-form Jacobian of its
     first-order dynamics at the drag-free equilibrium, and the configuration is
@@ -55,23 +63,35 @@ class LumpedModel:
     True
     """
 
-    def __init__(self, chain: Chain, links=10, stiffness=PAPER_STIFFNESS, air: Air | None = Air()):
+    def __init__(self, chain: Chain, links=10, stiffness=PAPER_STIFFNESS, air: Air | None = Air(), equilibrium="drag-free"):
+        if equilibrium not in EQUILIBRIA:
+            raise ValueError(f"equilibrium = {equilibrium!r} is not one of {EQUILIBRIA}")
         self.chain = chain
         self.links = _count("links", links, 2)
         self.stiffness = float(stiffness)
         self.air = air
+        self.equilibrium_kind = equilibrium
         core_air = None if air is None else (float(air.density), float(air.c_f), float(air.c_n))
-        self._core = _core.LumpedModel(chain._core, self.links, self.stiffness, core_air)
+        self._core = _core.LumpedModel(chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air")
 
     def __repr__(self) -> str:
-        return f"LumpedModel({self.chain!r}, links={self.links}, stiffness={self.stiffness}, air={self.air!r})"
+        return (
+            f"LumpedModel({self.chain!r}, links={self.links}, stiffness={self.stiffness}, air={self.air!r}, "
+            f"equilibrium={self.equilibrium_kind!r})"
+        )
 
     def with_links(self, links: int) -> LumpedModel:
         """The same model with another number of links."""
-        return LumpedModel(self.chain, links, self.stiffness, self.air)
+        return LumpedModel(self.chain, links, self.stiffness, self.air, self.equilibrium_kind)
 
     def equilibrium(self, Lbar, Tbar, c) -> LumpedEquilibrium:
-        """The drag-free equilibrium at ``(Lbar, Tbar, c)`` (see :meth:`Chain.lumped`)."""
+        """The equilibrium the model is linearised about at ``(Lbar, Tbar, c)``: the
+        drag-free one of the recursion (see :meth:`Chain.lumped`), or with
+        ``equilibrium="with_air"`` the exact one with air, where drag makes the chain trail
+        out of its plane (found by Newton's method; its tensions come from the stretches,
+        and its residual is at their round-off, about 1e-8 of a node's weight)."""
+        if self.equilibrium_kind == "with_air":
+            return LumpedEquilibrium(**self._core.air_equilibrium(float(Lbar), float(Tbar), float(c)))
         return self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness)
 
     def jacobian(self, Lbar, Tbar, c) -> np.ndarray:

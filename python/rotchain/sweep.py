@@ -121,6 +121,7 @@ def sweep(
         "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
         "links": model.links,
         "stiffness": model.stiffness,
+        "equilibrium": model.equilibrium_kind,
         "rtol": float(rtol),
         "atol": float(atol),
         "stability_tolerance": STABILITY_TOLERANCE,
