@@ -102,9 +102,15 @@ impl Chain {
         Ok(self.controls(p, &shape::forward(self.fixed_end, p, tol)?))
     }
 
-    /// The forward map over equally long slices of `Lbar`, `Tbar`, `c`, in parallel on the
-    /// current rayon pool. The first invalid or failing element (lowest index) is reported.
+    /// The forward map over equally long slices of `Lbar`, `Tbar`, `c`, in parallel.
     pub fn forward_many(&self, lbar: &[f64], tbar: &[f64], c: &[f64], tol: &Tolerance) -> Result<Vec<Controls>> {
+        self.map_points(lbar, tbar, c, |p| self.forward(p, tol))
+    }
+
+    /// `f` at the cube points `(lbar[i], tbar[i], c[i])` of equally long slices, in parallel
+    /// on the current rayon pool, each point computed alone (so the result does not depend
+    /// on the threads). The first invalid or failing element (lowest index) is reported.
+    pub fn map_points<T: Send>(&self, lbar: &[f64], tbar: &[f64], c: &[f64], f: impl Fn(&Point) -> Result<T> + Sync) -> Result<Vec<T>> {
         if lbar.len() != tbar.len() || lbar.len() != c.len() {
             return Err(Error::InvalidParameter {
                 name: "Lbar, Tbar, c",
@@ -114,11 +120,7 @@ impl Chain {
         }
         (0..lbar.len())
             .into_par_iter()
-            .map(|i| {
-                self.point(lbar[i], tbar[i], c[i])
-                    .and_then(|p| self.forward(&p, tol))
-                    .map_err(|e| e.at_element(i))
-            })
+            .map(|i| self.point(lbar[i], tbar[i], c[i]).and_then(|p| f(&p)).map_err(|e| e.at_element(i)))
             .collect()
     }
 }

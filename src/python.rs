@@ -65,6 +65,23 @@ fn on_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> Result<T> + S
     }
 }
 
+/// `f` over the points of three 1-D arrays with the tolerances `(rtol, atol)`, on
+/// `threads` threads, without the GIL.
+fn over_points<T: Send>(
+    py: Python<'_>,
+    arrays: [&PyReadonlyArray1<'_, f64>; 3],
+    rtol: f64,
+    atol: f64,
+    threads: Option<usize>,
+    f: impl Fn(&[f64], &[f64], &[f64], &Tolerance) -> Result<Vec<T>> + Send + Sync,
+) -> PyResult<Vec<T>> {
+    let [l, t, c] = [arrays[0].as_slice()?, arrays[1].as_slice()?, arrays[2].as_slice()?];
+    compute(py, || {
+        let tol = Tolerance::new(rtol, atol)?;
+        on_threads(threads, || f(l, t, c, &tol))
+    })
+}
+
 fn fixed_end(name: &str) -> PyResult<FixedEnd> {
     match name {
         "bottom" => Ok(FixedEnd::Bottom),
@@ -117,12 +134,8 @@ impl PyChain {
         atol: f64,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (l, t, cc) = (lbar.as_slice()?, tbar.as_slice()?, c.as_slice()?);
         let chain = self.inner;
-        let out: Vec<Controls> = compute(py, || {
-            let tol = Tolerance::new(rtol, atol)?;
-            on_threads(threads, || chain.forward_many(l, t, cc, &tol))
-        })?;
+        let out: Vec<Controls> = over_points(py, [&lbar, &tbar, &c], rtol, atol, threads, |l, t, cc, tol| chain.forward_many(l, t, cc, tol))?;
         let d = PyDict::new(py);
         float_column(&d, &out, "r", |q| q.r)?;
         float_column(&d, &out, "omega", |q| q.omega)?;
@@ -307,12 +320,8 @@ impl PyLumpedModel {
         atol: f64,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (l, t, cc) = (lbar.as_slice()?, tbar.as_slice()?, c.as_slice()?);
         let model = self.inner;
-        let out: Vec<Record> = compute(py, || {
-            let tol = Tolerance::new(rtol, atol)?;
-            on_threads(threads, || sweep(&model, l, t, cc, &tol))
-        })?;
+        let out: Vec<Record> = over_points(py, [&lbar, &tbar, &c], rtol, atol, threads, |l, t, cc, tol| sweep(&model, l, t, cc, tol))?;
         let d = PyDict::new(py);
         float_column(&d, &out, "lambda_max", |q| q.lambda_max)?;
         int_column(&d, &out, "crossings", |q| q.crossings)?;

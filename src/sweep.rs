@@ -2,10 +2,9 @@
 //! same over many points in parallel (MODEL.md section 4).
 
 use crate::dynamics::{lambda_max, LumpedModel};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::ode::Tolerance;
 use crate::shape::Point;
-use rayon::prelude::*;
 
 /// What the atlas records at one point of the cube, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,22 +51,9 @@ pub fn record(model: &LumpedModel, p: &Point, tol: &Tolerance) -> Result<Record>
 }
 
 /// Records of the points `(lbar[i], tbar[i], c[i])`, in parallel on the current rayon
-/// pool; each point is computed alone, so the result does not depend on the threads.
+/// pool (see [`crate::chain::Chain::map_points`]).
 pub fn sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64], tol: &Tolerance) -> Result<Vec<Record>> {
-    if lbar.len() != tbar.len() || lbar.len() != c.len() {
-        return Err(Error::InvalidParameter {
-            name: "Lbar, Tbar, c",
-            value: lbar.len() as f64,
-            allowed: format!("equal lengths (got {}, {}, {})", lbar.len(), tbar.len(), c.len()),
-        });
-    }
-    (0..lbar.len())
-        .into_par_iter()
-        .map(|i| {
-            let p = model.chain.point(lbar[i], tbar[i], c[i]).map_err(|e| e.at_element(i))?;
-            record(model, &p, tol).map_err(|e| e.at_element(i))
-        })
-        .collect()
+    model.chain.map_points(lbar, tbar, c, |p| record(model, p, tol))
 }
 
 #[cfg(test)]

@@ -38,7 +38,7 @@ def _unflatten(attrs) -> dict:
             value = value.decode()
         if isinstance(value, np.generic):
             value = value.item()
-        if isinstance(value, str) and value[:1] in "{[" or value in ("null", "true", "false"):
+        if isinstance(value, str) and (value.startswith(("{", "[")) or value in ("null", "true", "false")):
             try:
                 value = json.loads(value)
             except (TypeError, ValueError):
