@@ -14,6 +14,7 @@
 //! ```
 
 pub mod chain;
+pub mod continuation;
 pub mod dynamics;
 mod dop853;
 pub mod error;

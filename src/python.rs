@@ -6,6 +6,7 @@
 //! Rust buffers (no copy).
 
 use crate::chain::{Chain, Controls};
+use crate::continuation::{follow, Options, Outcome};
 use crate::dynamics::{eigenvalues, lambda_max, Air, Linearisation, LumpedModel};
 use crate::sweep::{sweep, Record};
 use crate::error::{Error, Result};
@@ -231,6 +232,37 @@ impl PyChain {
             let pts = solve_controls(chain.fixed_end, lbar, r / ls, h / ls, &search, &Tolerance::new(rtol, atol)?)?;
             Ok(pts.into_iter().map(|p: Point| (p.lbar, p.tbar, p.c)).collect())
         })
+    }
+
+    /// Follows the branch through `(lbar, tbar, c)` along the control path through
+    /// `waypoints` (`(|r|, omega, h)` rows); `(t, Lbar, Tbar, c, outcome)`.
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn follow(
+        &self,
+        py: Python<'_>,
+        lbar: f64,
+        tbar: f64,
+        c: f64,
+        waypoints: Vec<(f64, f64, f64)>,
+        max_step: f64,
+        min_step: f64,
+        tbar_max: f64,
+        rtol: f64,
+        atol: f64,
+    ) -> PyResult<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, &'static str)> {
+        let chain = self.inner;
+        let br = compute(py, || {
+            let start = chain.point(lbar, tbar, c)?;
+            let w: Vec<[f64; 3]> = waypoints.iter().map(|&(r, o, h)| [r, o, h]).collect();
+            follow(&chain, &start, &w, &Options { max_step, min_step, tbar_max }, &Tolerance::new(rtol, atol)?)
+        })?;
+        let outcome = match br.outcome {
+            Outcome::Reached => "reached",
+            Outcome::Fold => "fold",
+            Outcome::LeftCube => "left the cube",
+        };
+        let col = |f: fn(&Point) -> f64| br.points.iter().map(f).collect::<Vec<f64>>();
+        Ok((br.t.clone(), col(|p| p.lbar), col(|p| p.tbar), col(|p| p.c), outcome))
     }
 
     /// The drag-free lumped equilibrium; a dict with positions `(N+1, 3)` and tensions `(N,)`.

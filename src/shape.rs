@@ -289,6 +289,11 @@ pub struct Sensitivity {
     pub dz_dtbar: f64,
     /// `d z_bar(Lbar) / d c`.
     pub dz_dc: f64,
+    /// `d rho_bar(Lbar) / d Lbar = u / q` at the top: the shape does not depend on `Lbar`,
+    /// only where it ends.
+    pub drho_dlbar: f64,
+    /// `d z_bar(Lbar) / d Lbar = a / q` at the top.
+    pub dz_dlbar: f64,
 }
 
 /// The top end with its sensitivities to `(Tbar, c)`.
@@ -320,7 +325,18 @@ pub fn sensitivity(fixed_end: FixedEnd, p: &Point, tol: &Tolerance) -> Result<Se
     y0[3] = p.c * kappa; // du(0)/dTbar
     y0[6] = tbar * kappa * kappa * kappa; // du(0)/dc
     let y = integrate(f, 0.0, y0, p.lbar, tol, false, |_| {}).map_err(|e| context(e, p))?;
-    Ok(Sensitivity { rho_end: -y[1], z_end: y[2], drho_dtbar: -y[4], drho_dc: -y[7], dz_dtbar: y[5], dz_dc: y[8] })
+    let a = tbar + sigma * p.lbar;
+    let q = tension(a, y[0]);
+    Ok(Sensitivity {
+        rho_end: -y[1],
+        z_end: y[2],
+        drho_dtbar: -y[4],
+        drho_dc: -y[7],
+        dz_dtbar: y[5],
+        dz_dc: y[8],
+        drho_dlbar: y[0] / q,
+        dz_dlbar: a / q,
+    })
 }
 
 #[cfg(test)]
@@ -373,6 +389,11 @@ mod tests {
             assert!(close(s.dz_dc, (cp.z_end - cm.z_end) / (2.0 * hc)), "{s:?}");
             let fw = f(t, c);
             assert!((s.rho_end - fw.rho_end).abs() < 1e-10 * (1.0 + fw.rho_end.abs()));
+            let hl = 1e-5 * l;
+            let g = |l: f64| forward(FixedEnd::Bottom, &pt(l, t, c), &tol).unwrap();
+            let (lp, lm) = (g(l + hl), g(l - hl));
+            assert!(close(s.drho_dlbar, (lp.rho_end - lm.rho_end) / (2.0 * hl)), "{s:?}");
+            assert!(close(s.dz_dlbar, (lp.z_end - lm.z_end) / (2.0 * hl)), "{s:?}");
         }
     }
 

@@ -13,6 +13,7 @@ from .configuration import Configuration, LumpedEquilibrium
 from .stability import Air, LumpedModel
 from .atlas import Atlas
 from .sweep import sweep
+from .continuation import Branch, follow
 
 __all__ = [
     "Chain",
@@ -22,6 +23,8 @@ __all__ = [
     "LumpedModel",
     "Atlas",
     "sweep",
+    "Branch",
+    "follow",
     "ConvergenceError",
     "PAPER_STIFFNESS",
     "__version__",

@@ -1,0 +1,89 @@
+"""Quasi-static manipulation: the branch of configurations a slowly moving robot leads the
+chain along, and where it ends."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .chain import Chain
+from .configuration import Configuration
+
+#: How a followed path can end.
+OUTCOMES = ("reached", "fold", "left the cube")
+
+
+@dataclass(frozen=True, eq=False)
+class Branch:
+    """The configurations along a control path, as the chain follows it.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Path parameter: 0 at the start, ``k`` at waypoint ``k``, linear in the controls
+        between.
+    Lbar, Tbar, c : numpy.ndarray
+        The configurations, in the cube.
+    r, omega, h : numpy.ndarray
+        Their controls: signed attachment radius (m), rotation speed (rad/s), height (m).
+    lambda_max : numpy.ndarray or None
+        Largest real part of the eigenvalues (1/s) of the lumped model at each, if a model
+        was given.
+    outcome : str
+        ``"reached"`` (the whole path was followed), ``"fold"`` (the branch turns back just
+        after the last point: the chain would jump to another configuration) or
+        ``"left the cube"``.
+    """
+
+    t: np.ndarray
+    Lbar: np.ndarray
+    Tbar: np.ndarray
+    c: np.ndarray
+    r: np.ndarray
+    omega: np.ndarray
+    h: np.ndarray
+    lambda_max: np.ndarray | None
+    outcome: str
+
+    @property
+    def end(self) -> tuple[float, float, float]:
+        """The last configuration reached, ``(Lbar, Tbar, c)``."""
+        return float(self.Lbar[-1]), float(self.Tbar[-1]), float(self.c[-1])
+
+
+def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=21.0, rtol=1e-10, atol=1e-12) -> Branch:
+    """Follows the branch of steady configurations through ``start`` (a
+    :class:`~rotchain.Configuration` or ``(Lbar, Tbar, c)``) while the robot's controls move
+    linearly from the start's own ``(abs(r), omega, h)`` through ``waypoints`` (rows of
+    ``(abs(r), omega, h)`` in m, rad/s, m), quasi-statically.
+
+    Steps are Euler predictions corrected by Newton's method, at most ``max_step`` of a
+    path segment long; a fold (two configurations merging, the branch turning back) or the
+    cube's edge (``Tbar`` reaching ``Tbar_max``, ``c`` reaching 0 or 1) ends the path early.
+    With a :class:`~rotchain.LumpedModel` ``model``, ``lambda_max`` is computed at every
+    point.
+
+    >>> chain = Chain()
+    >>> a, b = chain.configuration(10.0, 2.0, 0.5), chain.configuration(11.0, 2.3, 0.55)
+    >>> br = follow(chain, a, [b.controls])
+    >>> br.outcome, [round(x, 6) for x in br.end]
+    ('reached', [11.0, 2.3, 0.55])
+    """
+    if isinstance(start, Configuration):
+        start = (start.Lbar, start.Tbar, start.c)
+    try:
+        rows = [tuple(float(x) for x in w) for w in np.atleast_2d(np.asarray(waypoints, dtype=np.float64))]
+    except (TypeError, ValueError):
+        raise ValueError(f"waypoints = {waypoints!r} is not a sequence of (r, omega, h)") from None
+    if any(len(w) != 3 for w in rows):
+        raise ValueError("waypoints must be rows of (r, omega, h)")
+    t, L, T, c, outcome = chain._core.follow(
+        *(float(x) for x in start), rows, float(max_step), 1e-7 * float(max_step), float(Tbar_max), float(rtol), float(atol)
+    )
+    L, T, c = (np.asarray(a) for a in (L, T, c))
+    q = chain.forward(L, T, c, rtol=rtol, atol=atol)
+    lam = None
+    if model is not None:
+        lam = np.array([model.lambda_max(*p) for p in zip(L, T, c)])
+    return Branch(np.asarray(t), L, T, c, q["r"], q["omega"], q["h"], lam, outcome)
