@@ -14,6 +14,7 @@ from .stability import Air, LumpedModel
 from .atlas import Atlas
 from .sweep import sweep
 from .continuation import Branch, follow
+from .manipulator import Manipulator, end_effector
 
 __all__ = [
     "Chain",
@@ -25,6 +26,8 @@ __all__ = [
     "sweep",
     "Branch",
     "follow",
+    "Manipulator",
+    "end_effector",
     "ConvergenceError",
     "PAPER_STIFFNESS",
     "__version__",

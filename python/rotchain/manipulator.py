@@ -1,0 +1,184 @@
+"""The robot that holds the chain: its feasible controls, the timing of a control path
+within its limits, and the end-effector trajectory it executes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def _positive(name, value):
+    if not (np.isfinite(value) and value > 0) and value != np.inf:
+        raise ValueError(f"{name} = {value} is outside its allowed range (0, inf]")
+
+
+@dataclass(frozen=True)
+class Manipulator:
+    """The robot's feasible controls and dynamic limits (SI units).
+
+    A control ``(r, omega, h)`` is the attachment radius ``abs(r)`` (m), the rotation
+    speed (rad/s) and the height of the top end above the fixed end (m). It is feasible when
+    ``r_min <= abs(r) <= r_max``, ``h_min <= h <= h_max``, ``0 < omega <= omega_max``, the
+    end effector's circular speed ``omega abs(r) <= speed_max`` (m/s) and centripetal
+    acceleration ``omega^2 abs(r) <= centripetal_max`` (m/s^2), and every callable in
+    ``constraints`` (taking arrays ``abs(r), omega, h``, returning booleans) accepts it.
+
+    ``rates`` and ``accelerations`` bound ``(dr/dt, domega/dt, dh/dt)`` (m/s, rad/s^2, m/s)
+    and their derivatives, for :meth:`time_parameterise`.
+
+    >>> robot = Manipulator.paper()
+    >>> robot.feasible([0.04, 0.04, 0.003], [4.0, 14.0, 10.0], [0.45, 0.45, 0.47]).tolist()
+    [True, False, False]
+    """
+
+    r_min: float = 0.0
+    r_max: float = np.inf
+    h_min: float = -np.inf
+    h_max: float = np.inf
+    omega_max: float = np.inf
+    speed_max: float = np.inf
+    centripetal_max: float = np.inf
+    rates: tuple[float, float, float] = (0.02, 2.0, 0.02)
+    accelerations: tuple[float, float, float] = (0.05, 2.0, 0.05)
+    constraints: tuple = field(default=(), compare=False)
+
+    def __post_init__(self):
+        for name in ("r_max", "omega_max", "speed_max", "centripetal_max"):
+            _positive(name, getattr(self, name))
+        if not (0 <= self.r_min < self.r_max):
+            raise ValueError(f"r_min = {self.r_min} is outside its allowed range [0, r_max = {self.r_max})")
+        if not (self.h_min < self.h_max):
+            raise ValueError(f"h_min = {self.h_min} must be below h_max = {self.h_max}")
+        for group in ("rates", "accelerations"):
+            values = getattr(self, group)
+            if len(values) != 3:
+                raise ValueError(f"{group} = {values!r} must be three limits (r, omega, h)")
+            for name, v in zip(("r", "omega", "h"), values):
+                if not (np.isfinite(v) and v > 0):
+                    raise ValueError(f"{group} for {name} = {v} is outside its allowed range (0, inf)")
+        if not all(callable(c) for c in self.constraints):
+            raise ValueError("constraints must be callables (r, omega, h) -> bool array")
+
+    @classmethod
+    def paper(cls) -> Manipulator:
+        """The estimated limits of the paper's experiment (a Denso VS-060 holding a 0.5 m
+        chain): ``abs(r) <= 0.05`` m; above 5 rad/s, ``abs(r) <= 0.35 / (omega - 5) - 0.008``
+        m; and no configuration with both ``abs(r) < 5`` mm and ``h < 0.48`` m. The rate
+        and acceleration limits are rotchain's defaults for quasi-static manipulation (the
+        paper gives none)."""
+
+        def speed_envelope(r, omega, h):
+            with np.errstate(divide="ignore"):
+                bound = np.where(omega > 5.0, 0.35 / (omega - 5.0) - 0.008, np.inf)
+            return r <= bound
+
+        def clear_of_the_base(r, omega, h):
+            return ~((r < 0.005) & (h < 0.48))
+
+        return cls(r_max=0.05, constraints=(speed_envelope, clear_of_the_base))
+
+    def feasible(self, r, omega, h) -> np.ndarray:
+        """Which controls are feasible (arrays broadcast; ``r`` may be signed)."""
+        r, omega, h = np.broadcast_arrays(np.abs(np.asarray(r, dtype=float)), np.asarray(omega, dtype=float), np.asarray(h, dtype=float))
+        ok = (
+            np.isfinite(r) & np.isfinite(omega) & np.isfinite(h)
+            & (r >= self.r_min) & (r <= self.r_max)
+            & (h >= self.h_min) & (h <= self.h_max)
+            & (omega > 0) & (omega <= self.omega_max)
+            & (omega * r <= self.speed_max) & (omega**2 * r <= self.centripetal_max)
+        )
+        for c in self.constraints:
+            ok &= np.asarray(c(r, omega, h), dtype=bool)
+        return ok
+
+    def time_parameterise(self, waypoints, hold=0.0, dt=0.01) -> dict[str, np.ndarray]:
+        """Times the control path through ``waypoints`` (rows ``(abs(r), omega, h)``), each
+        segment a straight line in control space traversed as fast as :attr:`rates` and
+        :attr:`accelerations` allow (time-optimal path parameterisation, by toppra), from
+        rest to rest; the robot then holds each waypoint for ``hold`` seconds (a number, or
+        one per waypoint; the paper held 5 s at each goal).
+
+        Returns a dict of arrays sampled every ``dt`` seconds: ``t`` (s), ``r`` (m),
+        ``omega`` (rad/s), ``h`` (m), their time derivatives ``r_dot``, ``omega_dot``,
+        ``h_dot``, and ``waypoint_times`` (when each waypoint is reached).
+        """
+        import toppra
+        import toppra.algorithm
+        import toppra.constraint
+
+        toppra.setup_logging("WARNING")
+        w = np.asarray(waypoints, dtype=np.float64)
+        if w.ndim != 2 or w.shape[1] != 3 or len(w) < 2:
+            raise ValueError(f"waypoints must be at least two rows of (r, omega, h), got shape {w.shape}")
+        bad = np.flatnonzero(~self.feasible(w[:, 0], w[:, 1], w[:, 2]))
+        if bad.size:
+            raise ValueError(f"waypoint {int(bad[0])} {tuple(w[bad[0]])} is not feasible for this robot")
+        holds = np.broadcast_to(np.asarray(hold, dtype=np.float64), (len(w),))
+        if np.any(~np.isfinite(holds) | (holds < 0)):
+            raise ValueError(f"hold = {hold!r} must be non-negative seconds")
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt = {dt} is outside its allowed range (0, inf)")
+        vlim = np.array([[-v, v] for v in self.rates])
+        alim = np.array([[-a, a] for a in self.accelerations])
+        pieces = [(np.array([0.0]), w[:1], np.zeros((1, 3)))]
+        waypoint_times = [0.0]
+        t0 = 0.0
+
+        def hold_at(k, t0):
+            n = int(np.ceil(holds[k] / dt))
+            if n:
+                ts = t0 + dt * np.arange(1, n + 1)
+                pieces.append((ts, np.repeat(w[k : k + 1], n, axis=0), np.zeros((n, 3))))
+            return t0 + n * dt
+
+        t0 = hold_at(0, t0)
+        for k in range(len(w) - 1):
+            if np.allclose(w[k], w[k + 1]):
+                waypoint_times.append(t0)
+                t0 = hold_at(k + 1, t0)
+                continue
+            path = toppra.SplineInterpolator([0.0, 1.0], w[k : k + 2])
+            inst = toppra.algorithm.TOPPRA(
+                [toppra.constraint.JointVelocityConstraint(vlim), toppra.constraint.JointAccelerationConstraint(alim)],
+                path,
+                parametrizer="ParametrizeConstAccel",
+            )
+            traj = inst.compute_trajectory(0.0, 0.0)
+            if traj is None:
+                raise ValueError(f"no timing of the segment from waypoint {k} to {k + 1} meets the limits")
+            n = max(int(np.ceil(traj.duration / dt)), 1)
+            local = np.linspace(0.0, traj.duration, n + 1)[1:]
+            pieces.append((t0 + local, traj(local), traj(local, 1)))
+            t0 += traj.duration
+            waypoint_times.append(t0)
+            t0 = hold_at(k + 1, t0)
+        t = np.concatenate([p[0] for p in pieces])
+        x = np.concatenate([p[1] for p in pieces])
+        v = np.concatenate([p[2] for p in pieces])
+        return {
+            "t": t, "r": x[:, 0], "omega": x[:, 1], "h": x[:, 2],
+            "r_dot": v[:, 0], "omega_dot": v[:, 1], "h_dot": v[:, 2],
+            "waypoint_times": np.array(waypoint_times),
+        }
+
+
+def end_effector(trajectory) -> dict[str, np.ndarray]:
+    """The end-effector motion the robot executes for a timed control ``trajectory``
+    (from :meth:`Manipulator.time_parameterise`): the angle ``theta(t)``, ``theta' = omega``
+    (rad), and ``position``, ``velocity``, ``acceleration`` (arrays ``(n, 3)`` in m, m/s,
+    m/s^2) of ``x(t) = (abs(r) cos(theta), abs(r) sin(theta), h)`` in the inertial frame.
+    The angle is integrated with the trapezoidal rule on the trajectory's samples (second
+    order in their spacing)."""
+    t, r, omega, h = (np.asarray(trajectory[k], dtype=float) for k in ("t", "r", "omega", "h"))
+    r_dot, omega_dot, h_dot = (np.asarray(trajectory[k], dtype=float) for k in ("r_dot", "omega_dot", "h_dot"))
+    theta = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * np.diff(t))])
+    # Second derivatives of r and h from the sampled first derivatives.
+    r_ddot, h_ddot = (np.gradient(d, t) for d in (r_dot, h_dot))
+    cos, sin = np.cos(theta), np.sin(theta)
+    position = np.stack([r * cos, r * sin, h], axis=1)
+    velocity = np.stack([r_dot * cos - r * omega * sin, r_dot * sin + r * omega * cos, h_dot], axis=1)
+    acc_radial = r_ddot - r * omega**2
+    acc_tangential = 2 * r_dot * omega + r * omega_dot
+    acceleration = np.stack([acc_radial * cos - acc_tangential * sin, acc_radial * sin + acc_tangential * cos, h_ddot], axis=1)
+    return {"t": t, "theta": theta, "position": position, "velocity": velocity, "acceleration": acceleration}
