@@ -156,6 +156,12 @@ def test_queries(atlas):
     assert s["Tbar"] == atlas.Tbar[2] and s["lambda_max"].shape == (7, 6) and s["Lbar"] is atlas.Lbar
     slow = atlas.feasible(lambda r, omega, h: omega < 15.0)
     assert np.array_equal(slow, atlas.omega < 15.0)
+    robot = rotchain.Manipulator.paper()
+    assert np.array_equal(atlas.feasible(robot), robot.feasible(atlas.r, atlas.omega, atlas.h))
+    with pytest.raises(ValueError, match="omega"):
+        atlas.nearest(0.01, 0.0, 0.4)
+    with pytest.raises(ValueError, match="finite"):
+        atlas.nearest(np.nan, 10.0, 0.4)
     with pytest.raises(ValueError, match="slice takes one of"):
         atlas.slice(omega=3.0)
     with pytest.raises(ValueError, match="no grid configuration"):

@@ -69,10 +69,11 @@ class Atlas:
         return self.lambda_max <= self.metadata.get("stability_tolerance", STABILITY_TOLERANCE)
 
     def feasible(self, robot) -> np.ndarray:
-        """Boolean mask of the configurations whose controls ``robot(r, omega, h)`` accepts
-        (``robot`` works on arrays: attachment radius ``abs(r)`` in m, rotation speed in
-        rad/s, height in m)."""
-        mask = np.asarray(robot(np.abs(self.r), self.omega, self.h), dtype=bool)
+        """Boolean mask of the configurations whose controls ``robot`` accepts: a
+        :class:`~rotchain.Manipulator`, or a callable ``robot(r, omega, h)`` on arrays
+        (attachment radius ``abs(r)`` in m, rotation speed in rad/s, height in m)."""
+        check = robot.feasible if hasattr(robot, "feasible") else robot
+        mask = np.asarray(check(np.abs(self.r), self.omega, self.h), dtype=bool)
         if mask.shape != self.shape:
             raise ValueError(f"robot returned shape {mask.shape}, expected {self.shape}")
         return mask
@@ -90,6 +91,10 @@ class Atlas:
         Several configurations share one control (see :meth:`Chain.solve_controls`); this
         is the nearest grid point, not the configuration a manipulation path leads to.
         """
+        if not (np.isfinite(omega) and omega > 0):
+            raise ValueError(f"omega = {omega} is outside its allowed range (0, inf)")
+        if not (np.isfinite(r) and np.isfinite(h)):
+            raise ValueError(f"r = {r} and h = {h} must be finite")
         length = float(self.metadata["chain"]["length"])
         d = ((np.abs(self.r) - abs(r)) / length) ** 2 + ((self.omega - omega) / omega) ** 2 + ((self.h - h) / length) ** 2
         if mask is not None:

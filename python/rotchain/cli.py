@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
-
 import os
 import pathlib
+import sys
 
 import numpy as np
 
@@ -20,8 +19,9 @@ from .sweep import sweep
 #: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, convergence sample.
 #: "paper" is the paper's sweep at its 10 links (its Tbar axis starts at 0, outside the
 #: open cube, so the 50 points here are its spacing from 0.42 on). "default" doubles the
-#: links, which cuts the verdicts that change at a further doubling from 24% to 5% where
-#: Tbar < 2, and takes a grid that a 2-core machine sweeps in about two minutes.
+#: links: on 400 random points the median change of lambda_max at a further doubling falls
+#: from 5.4e-2 to 1.1e-2 1/s; where Tbar < 2 a quarter of the verdicts still change (5% at
+#: 40 links), but 20 links on a 40^3 grid is what a 2-core machine sweeps in two minutes.
 PRESETS = {
     "paper": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "convergence": 500},
     "default": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (40, 40, 40), "links": 20, "convergence": 1000},
