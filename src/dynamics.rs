@@ -79,13 +79,13 @@ pub struct LumpedModel {
 }
 
 /// The air force on a link `l` moving at airspeed `v`, and its derivatives.
-struct AirForce {
-    force: Vector3<f64>,
+pub(crate) struct AirForce {
+    pub(crate) force: Vector3<f64>,
     d_dl: Matrix3<f64>,
     d_dv: Matrix3<f64>,
 }
 
-fn air_force(air: &Air, diameter: f64, l: &Vector3<f64>, v: &Vector3<f64>) -> AirForce {
+pub(crate) fn air_force(air: &Air, diameter: f64, l: &Vector3<f64>, v: &Vector3<f64>) -> AirForce {
     let zero = AirForce { force: Vector3::zeros(), d_dl: Matrix3::zeros(), d_dv: Matrix3::zeros() };
     let (len, speed) = (l.norm(), v.norm());
     // At zero airspeed the force vanishes with its derivative (it is O(V^2)).

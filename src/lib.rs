@@ -24,6 +24,7 @@ pub mod lumped;
 pub mod ode;
 pub mod shape;
 pub mod shooting;
+pub mod simulation;
 pub mod sweep;
 
 #[cfg(feature = "python")]

@@ -97,6 +97,39 @@ pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64) -> Re
     Ok(Equilibrium { positions, forces, mass, rest_length: l0, stiffness, omega })
 }
 
+/// The cube point near `p` whose `links`-link equilibrium puts the top node at signed
+/// radius `r` and height `h` (m) at the same rotation speed: the lumped model's own
+/// configuration for controls that come from the continuous one (they differ by the
+/// discretisation error). Newton's method in `(Tbar, c)` with a central-difference Jacobian
+/// of the recursion.
+pub fn with_top(chain: &Chain, p: &Point, links: usize, stiffness: f64, r: f64, h: f64) -> Result<Point> {
+    check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)?;
+    check_open("h", h, f64::NEG_INFINITY, f64::INFINITY)?;
+    let top = |t: f64, c: f64| -> Result<[f64; 2]> {
+        let x = equilibrium(chain, &chain.point(p.lbar, t, c)?, links, stiffness)?.top();
+        Ok([x[0] - r, x[2] - h])
+    };
+    let (mut t, mut c) = (p.tbar, p.c);
+    for _ in 0..40 {
+        let f = top(t, c)?;
+        if f[0].abs().max(f[1].abs()) <= 1e-12 * chain.length {
+            return chain.point(p.lbar, t, c);
+        }
+        let (ht, hc) = (1e-6 * t, 1e-6 * c.min(1.0 - c));
+        let (tp, tm, cp, cm) = (top(t + ht, c)?, top(t - ht, c)?, top(t, c + hc)?, top(t, c - hc)?);
+        let j = [[(tp[0] - tm[0]) / (2.0 * ht), (cp[0] - cm[0]) / (2.0 * hc)], [(tp[1] - tm[1]) / (2.0 * ht), (cp[1] - cm[1]) / (2.0 * hc)]];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        let (dt, dc) = ((j[1][1] * f[0] - j[0][1] * f[1]) / det, (-j[1][0] * f[0] + j[0][0] * f[1]) / det);
+        if !(dt.is_finite() && dc.is_finite()) {
+            break;
+        }
+        // Keep inside the cube: at most halfway to its faces.
+        t = (t - dt).max(0.5 * t);
+        c = (c - dc).clamp(0.5 * c, 0.5 * (1.0 + c));
+    }
+    Err(Error::NotConverged(format!("no {links}-link equilibrium near (Lbar, Tbar, c) = ({}, {}, {}) has its top at r = {r} m, h = {h} m", p.lbar, p.tbar, p.c)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,6 +195,22 @@ mod tests {
         assert!(eq.residual(&ch) < 1e-9);
         let t = eq.tensions();
         assert!(t[49] < t[0], "tension falls away from the fixed end");
+    }
+
+    #[test]
+    fn with_top_matches_the_continuous_controls() {
+        let ch = Chain::default();
+        let tol = Tolerance::default();
+        for &(l, t, c) in &CASES {
+            let p = ch.point(l, t, c).unwrap();
+            let q = ch.forward(&p, &tol).unwrap();
+            let d = with_top(&ch, &p, 10, PAPER_STIFFNESS, q.r, q.h).unwrap();
+            let top = equilibrium(&ch, &d, 10, PAPER_STIFFNESS).unwrap().top();
+            assert!((top[0] - q.r).abs() < 1e-11 && (top[2] - q.h).abs() < 1e-11, "{top:?} vs {} {}", q.r, q.h);
+            assert_eq!(d.lbar, p.lbar);
+            // Close to the continuous point: the two models differ at second order in 1/N.
+            assert!((d.tbar / p.tbar - 1.0).abs() < 0.1 && (d.c - p.c).abs() < 0.05, "{d:?} vs {p:?}");
+        }
     }
 
     #[test]

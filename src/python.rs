@@ -14,9 +14,10 @@ use crate::inverse::{solve_controls, Search};
 use crate::lumped::equilibrium;
 use crate::ode::Tolerance;
 use crate::shape::{profile, FixedEnd, Point};
+use crate::simulation::{simulate, Drive};
 use crate::shooting::{shoot, Scan};
 use numpy::ndarray::{Array2, ShapeBuilder};
-use numpy::{Complex64, IntoPyArray, PyReadonlyArray1};
+use numpy::{Complex64, IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -265,6 +266,14 @@ impl PyChain {
         Ok((br.t.clone(), col(|p| p.lbar), col(|p| p.tbar), col(|p| p.c), outcome))
     }
 
+    /// The cube point near `(lbar, tbar, c)` whose lumped equilibrium has its top at `(r, h)`.
+    #[allow(clippy::too_many_arguments)]
+    fn lumped_with_top(&self, py: Python<'_>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64, r: f64, h: f64) -> PyResult<(f64, f64, f64)> {
+        let chain = self.inner;
+        let p = compute(py, || crate::lumped::with_top(&chain, &chain.point(lbar, tbar, c)?, links, stiffness, r, h))?;
+        Ok((p.lbar, p.tbar, p.c))
+    }
+
     /// The drag-free lumped equilibrium; a dict with positions `(N+1, 3)` and tensions `(N,)`.
     fn lumped<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64) -> PyResult<Bound<'py, PyDict>> {
         let chain = self.inner;
@@ -337,6 +346,46 @@ impl PyLumpedModel {
     fn lambda_max(&self, py: Python<'_>, lbar: f64, tbar: f64, c: f64) -> PyResult<f64> {
         let model = self.inner;
         compute(py, || lambda_max(&model.equilibrium_jacobian(&model.chain.point(lbar, tbar, c)?)?))
+    }
+
+    /// Time-domain run from node positions and velocities `(N+1, 3)`, the top following
+    /// `(r cos theta, r sin theta, h)` from samples `drive` = `(t, r, theta, omega, h)`; a
+    /// dict with `t`, `theta`, `positions` `(frames, N+1, 3)`, `energy`, `max_stretch`, `dt`.
+    #[pyo3(signature = (x0, v0, drive, duration, output_dt, dt=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        x0: PyReadonlyArray2<'py, f64>,
+        v0: PyReadonlyArray2<'py, f64>,
+        drive: [PyReadonlyArray1<'py, f64>; 5],
+        duration: f64,
+        output_dt: f64,
+        dt: Option<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let rows = |a: &PyReadonlyArray2<'py, f64>, name: &str| -> PyResult<Vec<nalgebra::Vector3<f64>>> {
+            let a = a.as_array();
+            if a.ncols() != 3 {
+                return Err(PyValueError::new_err(format!("{name} must have 3 columns, has {}", a.ncols())));
+            }
+            Ok(a.rows().into_iter().map(|r| nalgebra::Vector3::new(r[0], r[1], r[2])).collect())
+        };
+        let (x, v) = (rows(&x0, "x0")?, rows(&v0, "v0")?);
+        let col = |i: usize| -> PyResult<Vec<f64>> { Ok(drive[i].as_slice()?.to_vec()) };
+        let drive = Drive { t: col(0)?, r: col(1)?, theta: col(2)?, omega: col(3)?, h: col(4)? };
+        let model = self.inner;
+        let run = compute(py, || simulate(&model, &x, &v, &drive, duration, output_dt, dt))?;
+        let frames = run.t.len();
+        let positions = numpy::ndarray::Array3::from_shape_vec((frames, model.links + 1, 3), run.positions)
+            .map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
+        let d = PyDict::new(py);
+        d.set_item("t", run.t.into_pyarray(py))?;
+        d.set_item("theta", run.theta.into_pyarray(py))?;
+        d.set_item("positions", positions.into_pyarray(py))?;
+        d.set_item("energy", run.energy.into_pyarray(py))?;
+        d.set_item("max_stretch", run.max_stretch.into_pyarray(py))?;
+        d.set_item("dt", run.dt)?;
+        Ok(d)
     }
 
     /// The atlas records of the points `(lbar[i], tbar[i], c[i])`; a dict of arrays.

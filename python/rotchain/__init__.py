@@ -15,6 +15,7 @@ from .atlas import Atlas
 from .sweep import sweep
 from .continuation import Branch, follow
 from .manipulator import Manipulator, end_effector
+from .simulation import Simulation, simulate
 
 __all__ = [
     "Chain",
@@ -28,6 +29,8 @@ __all__ = [
     "follow",
     "Manipulator",
     "end_effector",
+    "Simulation",
+    "simulate",
     "ConvergenceError",
     "PAPER_STIFFNESS",
     "__version__",

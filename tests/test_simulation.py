@@ -1,0 +1,52 @@
+"""Time-domain simulation driven by the robot's trajectory."""
+
+import numpy as np
+import pytest
+
+import rotchain
+
+
+def hold(q, seconds):
+    return rotchain.Manipulator().time_parameterise([q.controls, q.controls], hold=[seconds, 0.0])
+
+
+def test_a_stable_rotation_is_kept(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    q = chain.configuration(3.0, 2.0, 0.3)
+    sim = rotchain.simulate(model, q, hold(q, 3.0), output_dt=0.05)
+    assert sim.positions.shape == (sim.t.size, 11, 3) and sim.t[-1] == pytest.approx(3.0, abs=0.01)
+    # It starts on the drag-free shape, which the drag displaces (the exact equilibrium with
+    # air lags by tens of micrometres): it swings about that, slowly damped, and no further.
+    drift = np.abs(sim.rotating - sim.rotating[0]).max()
+    exact = rotchain.LumpedModel(chain, links=10, equilibrium="with_air").equilibrium(3.0, 2.0, 0.3)
+    lag = np.abs(exact.positions - model.equilibrium(3.0, 2.0, 0.3).positions).max()
+    assert lag < 1e-4 * chain.length and drift < 3 * lag, (drift, lag)
+    assert np.all(sim.crossings == q.crossings) and np.all(sim.lobes == q.lobes)
+    # The top follows the robot: at signed r in the rotating frame.
+    assert np.allclose(sim.rotating[:, -1, 0], q.r, atol=1e-9) and np.all(sim.max_stretch < 1e-4)
+
+
+def test_an_unstable_rotation_is_lost(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    q = chain.configuration(11.0, 1.0, 0.6)
+    assert model.lambda_max(11.0, 1.0, 0.6) > 1.0
+    sim = rotchain.simulate(model, q, hold(q, 8.0), output_dt=0.05)
+    dev = np.abs(sim.rotating - sim.rotating[0]).max(axis=(1, 2))
+    assert dev[-1] > 0.01 * chain.length and dev[-1] > 100 * dev[10]
+    assert len(set(sim.crossings.tolist())) > 1  # the shape does not keep its mode
+
+
+def test_a_start_across_the_axis(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    q = chain.configuration(10.0, 2.0, 0.5)
+    assert q.r < 0
+    sim = rotchain.simulate(model, q, hold(q, 0.5), output_dt=0.05)
+    assert np.allclose(sim.rotating[:, -1, 0], q.r, atol=1e-9)
+
+
+def test_the_trajectory_must_start_at_the_configuration(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    q = chain.configuration(3.0, 2.0, 0.3)
+    other = chain.configuration(4.0, 2.0, 0.3)
+    with pytest.raises(ValueError, match="omega"):
+        rotchain.simulate(model, q, hold(other, 1.0))
