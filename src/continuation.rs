@@ -12,7 +12,9 @@
 //! shrink to nothing while the tangent grows.
 
 use crate::chain::Chain;
+use crate::dynamics::{lambda_max, LumpedModel};
 use crate::error::{check_open, Error, Result};
+use rayon::prelude::*;
 use crate::ode::Tolerance;
 use crate::shape::{sensitivity, Point, Sensitivity};
 
@@ -186,6 +188,37 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
     Ok(branch)
 }
 
+/// What following one candidate edge gave: the planner's expensive check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EdgeCheck {
+    /// How the continuation ended.
+    pub outcome: Outcome,
+    /// The last configuration reached.
+    pub end: Point,
+    /// The largest `lambda_max` of `model` along the branch, 1/s.
+    pub max_lambda: f64,
+    /// Points along the branch.
+    pub points: usize,
+}
+
+/// Follows each edge (from a configuration along the straight control segment to a target
+/// control `(|r|, omega, h)`) and evaluates `lambda_max` along it; edges in parallel on the
+/// current rayon pool, each computed alone.
+pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &Options, tol: &Tolerance) -> Result<Vec<EdgeCheck>> {
+    edges
+        .par_iter()
+        .enumerate()
+        .map(|(i, (start, target))| {
+            let br = follow(&model.chain, start, &[*target], options, tol).map_err(|e| e.at_element(i))?;
+            let mut max_lambda = f64::NEG_INFINITY;
+            for p in &br.points {
+                max_lambda = max_lambda.max(lambda_max(&model.equilibrium_jacobian(p)?)?);
+            }
+            Ok(EdgeCheck { outcome: br.outcome, end: *br.points.last().unwrap_or(start), max_lambda, points: br.points.len() })
+        })
+        .collect()
+}
+
 enum Corrected {
     Converged([f64; 2], Sensitivity, [f64; 2]),
     /// Newton did not converge; `outside` when it was stopped at the cube's edge.
@@ -285,6 +318,25 @@ mod tests {
         let br = follow(&chain, &a, &[[r + 0.3, omega, h]], &Options::default(), &tol).unwrap();
         assert_eq!(br.outcome, Outcome::LeftCube);
         assert!(br.points.last().unwrap().tbar > 20.0);
+    }
+
+    #[test]
+    fn edge_checks_follow_each_edge_and_bound_lambda() {
+        let chain = Chain::default();
+        let tol = Tolerance::default();
+        let model = LumpedModel::new(chain, 10, crate::lumped::PAPER_STIFFNESS, Some(crate::dynamics::Air::default())).unwrap();
+        let a = chain.point(10.0, 2.0, 0.5).unwrap();
+        let b = chain.point(11.0, 2.3, 0.55).unwrap();
+        let taut = chain.point(3.0, 2.0, 0.3).unwrap();
+        let [r, omega, h] = controls(&chain, &taut);
+        let edges = [(a, controls(&chain, &b)), (taut, [r + 0.3, omega, h])];
+        let checks = check_edges(&model, &edges, &Options::default(), &tol).unwrap();
+        assert_eq!(checks[0].outcome, Outcome::Reached);
+        assert!((checks[0].end.tbar - b.tbar).abs() < 1e-8 && (checks[0].end.c - b.c).abs() < 1e-8);
+        let br = follow(&chain, &a, &[controls(&chain, &b)], &Options::default(), &tol).unwrap();
+        let lam = br.points.iter().map(|p| lambda_max(&model.equilibrium_jacobian(p).unwrap()).unwrap()).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!((checks[0].max_lambda, checks[0].points), (lam, br.points.len()));
+        assert_eq!(checks[1].outcome, Outcome::LeftCube);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! Rust buffers (no copy).
 
 use crate::chain::{Chain, Controls};
-use crate::continuation::{follow, Options, Outcome};
+use crate::continuation::{check_edges, follow, Options, Outcome};
 use crate::dynamics::{eigenvalues, lambda_max, Air, Linearisation, LumpedModel};
 use crate::sweep::{sweep, Record};
 use crate::error::{Error, Result};
@@ -82,6 +82,14 @@ fn over_points<T: Send>(
         let tol = Tolerance::new(rtol, atol)?;
         on_threads(threads, || f(l, t, c, &tol))
     })
+}
+
+fn outcome_name(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Reached => "reached",
+        Outcome::Fold => "fold",
+        Outcome::LeftCube => "left the cube",
+    }
 }
 
 fn fixed_end(name: &str) -> PyResult<FixedEnd> {
@@ -257,11 +265,7 @@ impl PyChain {
             let w: Vec<[f64; 3]> = waypoints.iter().map(|&(r, o, h)| [r, o, h]).collect();
             follow(&chain, &start, &w, &Options { max_step, min_step, tbar_max }, &Tolerance::new(rtol, atol)?)
         })?;
-        let outcome = match br.outcome {
-            Outcome::Reached => "reached",
-            Outcome::Fold => "fold",
-            Outcome::LeftCube => "left the cube",
-        };
+        let outcome = outcome_name(br.outcome);
         let col = |f: fn(&Point) -> f64| br.points.iter().map(f).collect::<Vec<f64>>();
         Ok((br.t.clone(), col(|p| p.lbar), col(|p| p.tbar), col(|p| p.c), outcome))
     }
@@ -385,6 +389,47 @@ impl PyLumpedModel {
         d.set_item("energy", run.energy.into_pyarray(py))?;
         d.set_item("max_stretch", run.max_stretch.into_pyarray(py))?;
         d.set_item("dt", run.dt)?;
+        Ok(d)
+    }
+
+    /// The planner's edge checks: from each `starts` row `(Lbar, Tbar, c)` along the straight
+    /// control segment to the `targets` row `(|r|, omega, h)`; a dict with `outcome` (list of
+    /// str), `end` `(n, 3)`, `max_lambda`, `points`.
+    #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn check_edges<'py>(
+        &self,
+        py: Python<'py>,
+        starts: PyReadonlyArray2<'py, f64>,
+        targets: PyReadonlyArray2<'py, f64>,
+        max_step: f64,
+        tbar_max: f64,
+        rtol: f64,
+        atol: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (s, t) = (starts.as_array(), targets.as_array());
+        if s.ncols() != 3 || t.ncols() != 3 || s.nrows() != t.nrows() {
+            return Err(PyValueError::new_err(format!("starts {:?} and targets {:?} must be equally long rows of 3", s.shape(), t.shape())));
+        }
+        let model = self.inner;
+        let rows: Vec<([f64; 3], [f64; 3])> = (0..s.nrows()).map(|i| ([s[(i, 0)], s[(i, 1)], s[(i, 2)]], [t[(i, 0)], t[(i, 1)], t[(i, 2)]])).collect();
+        let checks = compute(py, || {
+            let tol = Tolerance::new(rtol, atol)?;
+            let edges = rows
+                .iter()
+                .enumerate()
+                .map(|(i, (p, w))| Ok((model.chain.point(p[0], p[1], p[2]).map_err(|e| e.at_element(i))?, *w)))
+                .collect::<Result<Vec<_>>>()?;
+            let options = Options { max_step, min_step: 1e-7 * max_step, tbar_max };
+            on_threads(threads, || check_edges(&model, &edges, &options, &tol))
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("outcome", checks.iter().map(|c| outcome_name(c.outcome)).collect::<Vec<_>>())?;
+        let end: Vec<[f64; 3]> = checks.iter().map(|c| [c.end.lbar, c.end.tbar, c.end.c]).collect();
+        d.set_item("end", numpy::PyArray2::from_vec2(py, &end.iter().map(|e| e.to_vec()).collect::<Vec<_>>()).map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?)?;
+        float_column(&d, &checks, "max_lambda", |c| c.max_lambda)?;
+        int_column(&d, &checks, "points", |c| c.points as u32)?;
         Ok(d)
     }
 

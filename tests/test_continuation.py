@@ -56,3 +56,23 @@ def test_bad_start_and_options(chain):
         rotchain.follow(chain, (3.0, 2.0, 0.3), [(0.01, 10.0, 0.4)], max_step=0.0)
     with pytest.raises(ValueError, match="Tbar_max"):
         rotchain.follow(chain, (3.0, 2.0, 0.3), [(0.01, 10.0, 0.4)], Tbar_max=1.0)
+
+
+def test_edge_checks_agree_with_following_each_edge(chain):
+    from rotchain.continuation import check_edges
+
+    model = rotchain.LumpedModel(chain, links=10)
+    starts = [(10.0, 2.0, 0.5), (3.0, 2.0, 0.3), (5.0, 3.0, 0.4)]
+    targets = [chain.configuration(11.0, 2.3, 0.55).controls, (0.35, chain.configuration(3.0, 2.0, 0.3).omega, 0.494),
+               chain.configuration(5.5, 3.5, 0.5).controls]
+    out = check_edges(model, starts, targets, threads=2)
+    assert check_edges(model, starts, targets, threads=1)["max_lambda"].tolist() == out["max_lambda"].tolist()
+    for i, (s, t) in enumerate(zip(starts, targets)):
+        br = rotchain.follow(chain, s, [t], model=model)
+        assert out["outcome"][i] == br.outcome and out["points"][i] == br.t.size
+        assert out["max_lambda"][i] == br.lambda_max.max()
+        assert np.allclose(out["end"][i], br.end, rtol=1e-12)
+    with pytest.raises(ValueError, match="rows of 3"):
+        check_edges(model, [(10.0, 2.0, 0.5)], [(0.01, 10.0)])
+    with pytest.raises(ValueError, match="element 0"):
+        check_edges(model, [(10.0, 2.0, 1.5)], [(0.01, 10.0, 0.4)])

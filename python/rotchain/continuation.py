@@ -87,3 +87,29 @@ def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=2
     if model is not None:
         lam = np.array([model.lambda_max(*p) for p in zip(L, T, c)])
     return Branch(np.asarray(t), L, T, c, q["r"], q["omega"], q["h"], lam, outcome)
+
+
+def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=None, rtol=1e-10, atol=1e-12) -> dict:
+    """The planner's expensive edge check, for many edges in parallel (Rust, without the
+    GIL): from each configuration ``starts[i]`` (rows ``(Lbar, Tbar, c)``) the controls move
+    straight to ``targets[i]`` (rows ``(abs(r), omega, h)``), the chain follows its branch,
+    and ``lambda_max`` of ``model`` is evaluated at every point of it.
+
+    Returns a dict: ``outcome`` (list of ``"reached"``, ``"fold"``, ``"left the cube"``),
+    ``end`` (the last configurations, shape ``(n, 3)``), ``max_lambda`` (1/s) and ``points``
+    (how many configurations each branch has).
+
+    >>> from rotchain import Chain, LumpedModel
+    >>> chain = Chain()
+    >>> a, b = chain.configuration(10.0, 2.0, 0.5), chain.configuration(11.0, 2.3, 0.55)
+    >>> out = check_edges(LumpedModel(chain), [(10.0, 2.0, 0.5)], [b.controls])
+    >>> out["outcome"], bool(out["max_lambda"][0] > 1.0)     # reachable, but not stably
+    (['reached'], True)
+    """
+    starts = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=np.float64)))
+    targets = np.ascontiguousarray(np.atleast_2d(np.asarray(targets, dtype=np.float64)))
+    if threads is not None:
+        threads = int(threads)
+        if threads < 1:
+            raise ValueError(f"threads = {threads} is outside its allowed range [1, ...]")
+    return model._core.check_edges(starts, targets, float(max_step), float(Tbar_max), float(rtol), float(atol), threads)
