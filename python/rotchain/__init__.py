@@ -16,6 +16,7 @@ from .sweep import sweep
 from .continuation import Branch, follow
 from .manipulator import Manipulator, end_effector
 from .simulation import Simulation, simulate
+from .planner import Mode, Plan, plan
 
 __all__ = [
     "Chain",
@@ -31,6 +32,9 @@ __all__ = [
     "end_effector",
     "Simulation",
     "simulate",
+    "Mode",
+    "Plan",
+    "plan",
     "ConvergenceError",
     "PAPER_STIFFNESS",
     "__version__",

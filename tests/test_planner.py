@@ -1,0 +1,93 @@
+"""The planner over the atlas: the paper's three conditions on every leg, reasons when
+there is no plan, and plan files."""
+
+import numpy as np
+import pytest
+
+import rotchain
+from rotchain.planner import Mode, Plan, plan, segment_time
+
+
+@pytest.fixture(scope="module")
+def atlas(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    return rotchain.sweep(model, np.linspace(1, 30, 16), np.linspace(0.3, 15, 14), np.linspace(0.02, 0.98, 25), progress=False)
+
+
+@pytest.fixture(scope="module")
+def found(atlas):
+    return plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), nodes=1500)
+
+
+def test_every_leg_meets_the_three_conditions(found, atlas, chain):
+    assert found.found and len(found.waypoints) >= 2 and found.goals == [len(found.waypoints) - 1]
+    robot = rotchain.Manipulator()
+    model = rotchain.LumpedModel(chain, links=10)
+    goal = found.waypoints[-1]
+    assert chain.configuration(*goal).crossings == 1
+    for a, b, lam in zip(found.waypoints[:-1], found.waypoints[1:], found.edge_lambda):
+        assert 0.1 < abs(a[2] - b[2]) < 0.5                     # condition 1
+        qa, qb = chain.configuration(*a), chain.configuration(*b)
+        seg = np.linspace(0, 1, 33)[:, None] * (np.array(qb.controls) - qa.controls) + qa.controls
+        assert robot.feasible(seg[:, 0], seg[:, 1], seg[:, 2]).all()  # condition 3
+        br = rotchain.follow(chain, a, [qb.controls], model=model)
+        assert br.outcome == "reached" and np.allclose(br.end, b, rtol=1e-6)  # arrives at b itself
+        assert br.lambda_max.max() == pytest.approx(lam) and lam <= 1.0       # condition 2
+    # The trajectory executes it: from the start's controls to the goal's, held 5 s there.
+    t = found.trajectory
+    assert np.allclose([t["r"][0], t["omega"][0], t["h"][0]], chain.configuration(*found.waypoints[0]).controls)
+    assert np.allclose([t["r"][-1], t["omega"][-1], t["h"][-1]], chain.configuration(*goal).controls)
+    assert found.duration - t["waypoint_times"][-1] == pytest.approx(5.0, abs=0.02)
+
+
+def test_lazy_checks_only_what_the_search_needs(found):
+    checked = sum(1 for _, _, d in found.graph.edges(data=True) if "max_lambda" in d)
+    assert checked < 0.01 * found.graph.number_of_edges()
+
+
+def test_no_plan_says_which_condition_cut_it(atlas):
+    p = plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), dc=(0.96, 0.97), nodes=500)
+    assert not p.found and "before any stability check" in p.reason and "0.96 < |dc| < 0.97" in p.reason
+    p = plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), max_lambda=-1.0, nodes=500)
+    assert not p.found and "continuation checks" in p.reason
+
+
+def test_bad_starts_and_goals(atlas):
+    robot = rotchain.Manipulator()
+    with pytest.raises(ValueError, match="outside the atlas"):
+        plan(atlas, (50.0, 1.0, 0.5), Mode(crossings=1), robot)
+    unstable = np.argwhere(~atlas.stable)[0]
+    with pytest.raises(ValueError, match="not stable"):
+        plan(atlas, atlas.point(unstable), Mode(crossings=1), robot)
+    with pytest.raises(ValueError, match="not feasible"):
+        plan(atlas, "rest", atlas.point(np.argwhere(atlas.stable & (atlas.omega > 5))[0]), rotchain.Manipulator(omega_max=5.0))
+    with pytest.raises(ValueError, match="no stable feasible configuration of Mode"):
+        plan(atlas, "rest", Mode(crossings=9), robot)
+    with pytest.raises(ValueError, match="'rest'"):
+        plan(atlas, "moving", Mode(crossings=1), robot)
+    with pytest.raises(ValueError, match="exactly one"):
+        Mode(lobes=1, crossings=1)
+    with pytest.raises(ValueError, match="cost"):
+        plan(atlas, "rest", Mode(crossings=1), robot, cost="fuel")
+    with pytest.raises(ValueError, match="dc"):
+        plan(atlas, "rest", Mode(crossings=1), robot, dc=(0.5, 0.1))
+
+
+def test_plan_files_round_trip(found, tmp_path):
+    path = tmp_path / "plan.json"
+    found.save(path)
+    back = Plan.load(path)
+    assert back.waypoints == [tuple(w) for w in found.waypoints] and back.goals == found.goals
+    assert np.array_equal(back.trajectory["t"], found.trajectory["t"]) and back.reason is None
+    (tmp_path / "junk.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match="not a rotchain plan"):
+        Plan.load(tmp_path / "junk.json")
+    with pytest.raises(ValueError, match="not a readable plan"):
+        Plan.load(tmp_path / "missing.json")
+
+
+def test_segment_time_is_toppras():
+    robot = rotchain.Manipulator(rates=(0.01, 1.0, 0.02), accelerations=(0.02, 0.5, 0.05))
+    a, b = (0.01, 5.0, 0.47), (0.02, 12.0, 0.49)
+    traj = robot.time_parameterise([a, b])
+    assert segment_time(a, b, robot.rates, robot.accelerations) == pytest.approx(traj["waypoint_times"][1], rel=1e-3)
