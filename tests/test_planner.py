@@ -71,6 +71,10 @@ def test_bad_starts_and_goals(atlas):
         plan(atlas, "rest", Mode(crossings=1), robot, cost="fuel")
     with pytest.raises(ValueError, match="dc"):
         plan(atlas, "rest", Mode(crossings=1), robot, dc=(0.5, 0.1))
+    for kwargs, name in [({"nodes": 1}, "nodes"), ({"neighbours": 0}, "neighbours"), ({"max_rounds": 0}, "max_rounds"),
+                         ({"hold": -1.0}, "hold"), ({"max_lambda": np.nan}, "max_lambda")]:
+        with pytest.raises(ValueError, match=name):
+            plan(atlas, "rest", Mode(crossings=1), robot, **kwargs)
 
 
 def test_plan_files_round_trip(found, tmp_path):

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .chain import Chain
+from .chain import Chain, _count
 from .continuation import check_edges
 from .stability import Air, LumpedModel
 
@@ -192,6 +192,9 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
         raise ValueError(f"dc = {dc!r} must satisfy 0 <= dc[0] < dc[1] <= 1")
     if not (np.isfinite(max_lambda)):
         raise ValueError(f"max_lambda = {max_lambda} must be finite")
+    nodes, neighbours, max_rounds = _count("nodes", nodes, 2), _count("neighbours", neighbours, 1), _count("max_rounds", max_rounds, 1)
+    if not (np.isfinite(hold) and hold >= 0):
+        raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
     model = model_of(atlas) if model is None else model
     length = float(atlas.metadata["chain"]["length"])
     usable = atlas.stable & atlas.feasible(robot)
