@@ -1,4 +1,5 @@
-"""The command line: ``rotchain atlas``, ``rotchain shapes`` (also ``python -m rotchain``)."""
+"""The command line: ``rotchain atlas``, ``plan``, ``simulate``, ``shapes`` (also
+``python -m rotchain``)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ from .chain import PAPER_STIFFNESS, Chain
 from .modes import first_modes
 from .stability import Air, LumpedModel
 from .sweep import sweep
+
+ROBOTS = ("paper", "free")
 
 #: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, convergence sample.
 #: "paper" is the paper's sweep at its 10 links (its Tbar axis starts at 0, outside the
@@ -111,6 +114,87 @@ def _atlas(args) -> int:
     return 0
 
 
+def _target(text: str):
+    """``rest``, ``lobes=K``, ``crossings=K`` or ``Lbar,Tbar,c``."""
+    from .planner import Mode
+
+    if text == "rest":
+        return "rest"
+    key, sep, value = text.partition("=")
+    if sep and key in ("lobes", "crossings"):
+        try:
+            return Mode(**{key: int(value)})
+        except ValueError:
+            raise ValueError(f"{text!r}: {key} needs a non-negative integer") from None
+    try:
+        L, T, c = (float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"{text!r} is not rest, lobes=K, crossings=K or Lbar,Tbar,c") from None
+    return (L, T, c)
+
+
+def _robot(name: str):
+    from .manipulator import Manipulator
+
+    return Manipulator.paper() if name == "paper" else Manipulator()
+
+
+def _plan(args) -> int:
+    from .atlas import Atlas
+    from .planner import plan
+
+    atlas = Atlas.load(args.atlas)
+    robot = _robot(args.robot)
+    goals = [_target(g) for g in args.goal]
+    result = plan(atlas, _target(args.start), goals, robot, max_lambda=args.max_lambda, dc=tuple(args.dc), cost=args.cost, nodes=args.nodes, hold=args.hold)
+    if not result.found:
+        print(f"no plan: {result.reason}")
+        return 1
+    result.save(args.output)
+    rows = [[name, f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}", "goal" if k in result.goals else "",
+             "" if k == 0 else f"{result.edge_lambda[k - 1]:.2e}"] for k, (name, w) in enumerate(zip(plots._letters(len(result.waypoints)), result.waypoints))]
+    print(_table(rows, ["waypoint", "Lbar", "Tbar", "c", "", "max lambda on the leg [1/s]"]))
+    print(f"\nduration {result.duration:.1f} s (holds {args.hold:g} s at each goal), largest lambda_max {max(result.edge_lambda):.2e} 1/s")
+    print(f"written: {args.output}")
+    if args.figures:
+        paths = [
+            plots.plan_path(atlas, result, robot, os.path.join(args.figures, "plan_path.png")),
+            plots.plan_controls(result, os.path.join(args.figures, "plan_controls.png")),
+        ]
+        print("figures: " + ", ".join(paths))
+    return 0
+
+
+def _simulate(args) -> int:
+    from .planner import Plan, model_of
+    from .simulation import simulate
+
+    p = Plan.load(args.plan)
+    if not p.found or p.trajectory is None or p.model is None:
+        raise ValueError(f"{args.plan!r} holds no executable plan")
+    model = model_of(p.model)
+    if args.links:
+        model = model.with_links(args.links)
+    sim = simulate(model, p.waypoints[0], p.trajectory, output_dt=args.output_dt)
+    out = pathlib.Path(args.output)
+    np.savez_compressed(out, t=sim.t, positions=sim.positions, rotating=sim.rotating, crossings=sim.crossings,
+                        lobes=sim.lobes, energy=sim.energy, max_stretch=sim.max_stretch)
+    goal_times = p.trajectory["waypoint_times"][p.goals]
+    print(f"simulated {sim.t[-1]:.1f} s at {model.links} links (step {sim.dt:.2e} s); largest link stretch {sim.max_stretch.max():.1e}")
+    for k, tg in zip(p.goals, goal_times):
+        f = int(np.searchsorted(sim.t, tg))
+        q = model.chain.configuration(*p.waypoints[k])
+        print(f"goal at t = {tg:.1f} s: planned crossings {q.crossings}, lobes {q.lobes}; simulated crossings {sim.crossings[f]}, lobes {sim.lobes[f]}")
+    print(f"at the end: crossings {sim.crossings[-1]}, lobes {sim.lobes[-1]}\nwritten: {out}")
+    if args.figures:
+        paths = [
+            plots.simulation_shapes(sim, os.path.join(args.figures, "simulation_shapes.png")),
+            plots.simulation_modes(sim, os.path.join(args.figures, "simulation_modes.png"), goal_times),
+        ]
+        print("figures: " + ", ".join(paths))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rotchain", description="Rotating chain with bottom end fixed: shapes, stability, planning.")
     p.add_argument("--version", action="version", version=f"rotchain {__version__}")
@@ -141,6 +225,26 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("-o", "--output", required=True, help="atlas file: .h5 (netCDF-4 layout) or .npz")
     a.add_argument("--figures", metavar="DIR", help="directory for the PNG figures")
     a.set_defaults(run=_atlas)
+    pl = sub.add_parser("plan", help="plan a manipulation over an atlas")
+    pl.add_argument("--atlas", required=True, help="atlas file from rotchain atlas")
+    pl.add_argument("--start", default="rest", help="rest, lobes=K, crossings=K or Lbar,Tbar,c")
+    pl.add_argument("--goal", action="append", required=True, help="a goal (repeat for several, reached in order)")
+    pl.add_argument("--robot", choices=ROBOTS, default="paper", help="paper: the paper's estimated limits; free: no limits")
+    pl.add_argument("--max-lambda", type=float, default=1.0, help="largest lambda_max allowed along a leg (1/s)")
+    pl.add_argument("--dc", type=float, nargs=2, default=(0.1, 0.5), metavar=("MIN", "MAX"), help="allowed |c_i - c_j| between waypoints")
+    pl.add_argument("--cost", choices=("time", "length"), default="time")
+    pl.add_argument("--nodes", type=int, default=3000, help="stable feasible configurations in the search graph")
+    pl.add_argument("--hold", type=float, default=5.0, help="seconds held at each goal")
+    pl.add_argument("-o", "--output", required=True, help="plan file (JSON)")
+    pl.add_argument("--figures", metavar="DIR")
+    pl.set_defaults(run=_plan)
+    si = sub.add_parser("simulate", help="simulate a plan's execution in the time domain")
+    si.add_argument("plan", help="plan file from rotchain plan")
+    si.add_argument("--links", type=int, help="links of the simulated chain (default: the plan's)")
+    si.add_argument("--output-dt", type=float, default=0.02, help="seconds between saved frames")
+    si.add_argument("-o", "--output", required=True, help="run file (.npz)")
+    si.add_argument("--figures", metavar="DIR")
+    si.set_defaults(run=_simulate)
     return p
 
 

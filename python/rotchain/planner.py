@@ -55,9 +55,9 @@ def segment_time(a, b, rates, accelerations) -> float:
     return 2.0 * np.sqrt(1.0 / acc) if v * v / acc >= 1.0 else 1.0 / v + v / acc
 
 
-def model_of(atlas) -> LumpedModel:
-    """The lumped model an atlas was computed with, from its metadata."""
-    m = atlas.metadata
+def model_of(source) -> LumpedModel:
+    """The lumped model an atlas (or a plan) was made with, from its metadata."""
+    m = source.metadata if hasattr(source, "metadata") else source
     ch = m["chain"]
     chain = Chain(ch["length"], ch["density"], ch["diameter"], ch["g"], ch["fixed_end"])
     air = None if m["air"] is None else Air(**m["air"])
@@ -84,6 +84,8 @@ class Plan:
     reason : str or None
         Why there is no plan (which condition cut the start off from a goal); None when
         there is one.
+    model : dict
+        The chain and lumped model the plan was made for (as in an atlas's metadata).
     """
 
     waypoints: list
@@ -92,6 +94,7 @@ class Plan:
     trajectory: dict | None
     graph: object
     reason: str | None = None
+    model: dict | None = None
 
     @property
     def found(self) -> bool:
@@ -115,6 +118,7 @@ class Plan:
             "edge_lambda": [float(x) for x in self.edge_lambda],
             "trajectory": None if self.trajectory is None else {k: np.asarray(v).tolist() for k, v in self.trajectory.items()},
             "reason": self.reason,
+            "model": self.model,
         }
         with open(path, "w") as fh:
             json.dump(doc, fh)
@@ -132,7 +136,7 @@ class Plan:
         if not isinstance(doc, dict) or doc.get("format") != "rotchain-plan" or doc.get("format_version") != 1:
             raise ValueError(f"{str(path)!r} is not a rotchain plan of format version 1")
         traj = None if doc["trajectory"] is None else {k: np.asarray(v) for k, v in doc["trajectory"].items()}
-        return cls([tuple(w) for w in doc["waypoints"]], doc["goals"], doc["edge_lambda"], traj, None, doc["reason"])
+        return cls([tuple(w) for w in doc["waypoints"]], doc["goals"], doc["edge_lambda"], traj, None, doc["reason"], doc.get("model"))
 
 
 def _resolve(atlas, spec, usable, what):
@@ -196,6 +200,8 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     if not (np.isfinite(hold) and hold >= 0):
         raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
     model = model_of(atlas) if model is None else model
+    described = {k: atlas.metadata[k] for k in ("chain", "air", "links", "stiffness")}
+    described.update(links=model.links, equilibrium=model.equilibrium_kind)
     length = float(atlas.metadata["chain"]["length"])
     usable = atlas.stable & atlas.feasible(robot)
     goals = goal if isinstance(goal, list) else [goal]
@@ -255,7 +261,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
         if not nx.has_path(graph, source, sink):
             reason = (f"goal {leg + 1} is cut off from the start before any stability check: no chain of "
                       f"waypoints with {lo} < |dc| < {hi} and feasible straight control segments joins them")
-            return Plan([config(n) for n in waypoints], goal_at, lambdas, None, graph, reason)
+            return Plan([config(n) for n in waypoints], goal_at, lambdas, None, graph, reason, described)
         path = None
         for _ in range(max_rounds):
             try:
@@ -285,7 +291,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
                 if path is None
                 else f"goal {leg + 1}: no path passed the continuation checks within {max_rounds} rounds"
             )
-            return Plan([config(n) for n in waypoints], goal_at, lambdas, None, graph, reason)
+            return Plan([config(n) for n in waypoints], goal_at, lambdas, None, graph, reason, described)
         nodes_on = path[1:-1]
         if not waypoints:
             waypoints.append(nodes_on[0])
@@ -298,4 +304,4 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     holds = np.zeros(len(waypoints))
     holds[goal_at] = hold
     trajectory = robot.time_parameterise(controls, hold=holds) if len(waypoints) > 1 else None
-    return Plan([config(n) for n in waypoints], goal_at, lambdas, trajectory, graph)
+    return Plan([config(n) for n in waypoints], goal_at, lambdas, trajectory, graph, None, described)

@@ -135,3 +135,90 @@ def stable_shapes(atlas, chain, path, per_mode=3, modes=4):
     fig.suptitle("Most stable configurations per mode")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def _letters(n):
+    return [chr(ord("A") + k) if k < 26 else str(k) for k in range(n)]
+
+
+def plan_path(atlas, plan, robot, path, max_points=30000):
+    """The plan's path through the stable feasible configurations of the cube (the paper's
+    Fig. 7a), waypoints lettered A, B, ..."""
+    import numpy as np
+
+    plt = _pyplot()
+    L, T, C = np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")
+    usable = (atlas.stable & atlas.feasible(robot)).ravel()
+    idx = np.flatnonzero(usable)
+    if idx.size > max_points:
+        idx = idx[:: int(np.ceil(idx.size / max_points))]
+    fig = plt.figure(figsize=(7.5, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    modes = atlas.lobes.ravel()[idx]
+    for k in np.unique(modes):
+        sel = idx[modes == k]
+        ax.scatter(L.ravel()[sel], T.ravel()[sel], C.ravel()[sel], s=2, alpha=0.15, color=_mode_colors(k), label=f"lobes {k}", depthshade=False)
+    w = np.array(plan.waypoints)
+    if len(w):
+        ax.plot(w[:, 0], w[:, 1], w[:, 2], "k-", lw=2)
+        ax.scatter(w[:, 0], w[:, 1], w[:, 2], s=30, color="k")
+        for name, p in zip(_letters(len(w)), w):
+            ax.text(p[0], p[1], p[2], f" {name}", fontsize=11, weight="bold")
+    ax.set_xlabel(r"$\bar L$")
+    ax.set_ylabel(r"$\bar T$")
+    ax.set_zlabel(r"$c$")
+    ax.set_title("Plan through the stable, feasible configurations")
+    ax.legend(loc="upper left", markerscale=5, fontsize=8)
+    return _save(fig, path)
+
+
+def plan_controls(plan, path):
+    """The plan's control histories with the waypoints marked (the paper's Fig. 7b)."""
+    plt = _pyplot()
+    t = plan.trajectory
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    for ax, (key, scale, label) in zip(axes, (("r", 1e3, r"$|r|$ (mm)"), ("omega", 1.0, r"$\omega$ (rad/s)"), ("h", 1e3, r"$h$ (mm)"))):
+        ax.plot(t["t"], t[key] * scale, lw=1.8)
+        for name, tw in zip(_letters(len(t["waypoint_times"])), t["waypoint_times"]):
+            ax.axvline(tw, color="0.7", lw=0.8)
+            ax.text(tw, ax.get_ylim()[1], name, ha="center", va="bottom", fontsize=9)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def simulation_shapes(sim, path, snapshots=6):
+    """Snapshots of the simulated chain in the rotating frame (x against z)."""
+    import numpy as np
+
+    plt = _pyplot()
+    frames = np.linspace(0, sim.t.size - 1, snapshots).round().astype(int)
+    fig, axes = plt.subplots(1, snapshots, figsize=(2.2 * snapshots, 4.6), sharey=True, squeeze=False)
+    for ax, f in zip(axes[0], frames):
+        x = sim.rotating[f]
+        ax.plot(x[:, 0] * 1e3, x[:, 2] * 1e3, "o-", ms=2.5, lw=1.2)
+        ax.axvline(0, color="0.6", lw=0.8, ls="--")
+        ax.set_title(f"t = {sim.t[f]:.1f} s\ncrossings {sim.crossings[f]}, lobes {sim.lobes[f]}", fontsize=9)
+        ax.set_xlabel("x (mm)")
+    axes[0][0].set_ylabel("z (mm)")
+    fig.suptitle("Simulated chain in the rotating frame")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def simulation_modes(sim, path, goal_times=()):
+    """Crossings and lobes of the simulated chain over time, goal times marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 3.4))
+    ax.step(sim.t, sim.crossings, where="post", label="crossings")
+    ax.step(sim.t, sim.lobes, where="post", label="lobes")
+    for tg in goal_times:
+        ax.axvline(tg, color="k", lw=0.8, ls=":")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("count")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
