@@ -50,3 +50,11 @@ def test_the_trajectory_must_start_at_the_configuration(chain):
     other = chain.configuration(4.0, 2.0, 0.3)
     with pytest.raises(ValueError, match="omega"):
         rotchain.simulate(model, q, hold(other, 1.0))
+
+
+@pytest.mark.parametrize("kwargs, name", [({"output_dt": 0.0}, "output_dt"), ({"dt": 1.0}, "dt"), ({"dt": -1e-6}, "dt"), ({"duration": -1.0}, "duration")])
+def test_bad_simulation_parameters(chain, kwargs, name):
+    model = rotchain.LumpedModel(chain, links=10)
+    q = chain.configuration(3.0, 2.0, 0.3)
+    with pytest.raises(ValueError, match=name):
+        rotchain.simulate(model, q, hold(q, 0.5), **kwargs)
