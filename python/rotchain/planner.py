@@ -184,7 +184,8 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     ``dc[1]``. ``cost`` is ``"time"`` (the robot's execution time of each segment) or
     ``"length"`` (control-space length, in chain lengths and relative speed). At most
     ``nodes`` stable feasible configurations (random, ``seed``) are joined to ``neighbours``
-    candidates each. Goals are held ``hold`` seconds.
+    candidates each. Goals are held ``hold`` seconds. The edge checks run on ``threads``
+    threads (default: all cores).
     """
     import networkx as nx
     from scipy.spatial import cKDTree
@@ -212,7 +213,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     pool = np.flatnonzero(usable.ravel())
     keep = pool if pool.size <= nodes else rng.choice(pool, size=nodes, replace=False)
     chosen = np.unique(np.concatenate([keep, start_nodes, *goal_nodes]))
-    L, T, C = (np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")[k].ravel()[chosen] for k in range(3))
+    L, T, C = (g.ravel()[chosen] for g in np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij"))
     ctrl = np.stack([np.abs(atlas.r.ravel()[chosen]), atlas.omega.ravel()[chosen], atlas.h.ravel()[chosen]], axis=1)
     # Neighbourhoods in the cube scaled so that the dc window is near: c counts a quarter.
     span = lambda a: max(float(a[-1] - a[0]), 1e-12)  # noqa: E731
