@@ -110,8 +110,8 @@ fn int_column<T>(d: &Bound<'_, PyDict>, rows: &[T], name: &str, f: impl Fn(&T) -
     d.set_item(name, rows.iter().map(|r| f(r) as i64).collect::<Vec<i64>>().into_pyarray(d.py()))
 }
 
-/// Node positions as an `(N+1, 3)` array.
-fn positions_array<'py>(py: Python<'py>, x: &[nalgebra::Vector3<f64>]) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+/// Rows of three (node positions, cube points) as an `(n, 3)` array.
+fn rows3_array<'py>(py: Python<'py>, x: &[nalgebra::Vector3<f64>]) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     let flat: Vec<f64> = x.iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
     let arr = Array2::from_shape_vec((x.len(), 3), flat).map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
     Ok(arr.into_pyarray(py))
@@ -129,6 +129,11 @@ impl PyChain {
     fn new(length: f64, density: f64, diameter: f64, g: f64, fixed_end: &str) -> PyResult<Self> {
         let end = self::fixed_end(fixed_end)?;
         Ok(PyChain { inner: Chain::new(length, density, diameter, g, end).map_err(to_py)? })
+    }
+
+    /// `Lbar = L omega^2 / g`.
+    fn lbar(&self, omega: f64) -> PyResult<f64> {
+        self.inner.lbar(omega).map_err(to_py)
     }
 
     /// Forward map over three equally long 1-D arrays; a dict of arrays.
@@ -284,7 +289,7 @@ impl PyChain {
         let eq = compute(py, || equilibrium(&chain, &chain.point(lbar, tbar, c)?, links, stiffness))?;
         let residual = eq.residual(&chain);
         let d = PyDict::new(py);
-        d.set_item("positions", positions_array(py, &eq.positions)?)?;
+        d.set_item("positions", rows3_array(py, &eq.positions)?)?;
         d.set_item("tensions", eq.tensions().into_pyarray(py))?;
         d.set_item("mass", eq.mass)?;
         d.set_item("rest_length", eq.rest_length)?;
@@ -319,7 +324,7 @@ impl PyLumpedModel {
         let (state, tensions, omega) = compute(py, || model.air_equilibrium(&model.chain.point(lbar, tbar, c)?))?;
         let residual = model.accelerations(omega, &state, &tensions).iter().map(|a| a.norm()).fold(0.0, f64::max) / model.chain.g;
         let d = PyDict::new(py);
-        d.set_item("positions", positions_array(py, &state.positions)?)?;
+        d.set_item("positions", rows3_array(py, &state.positions)?)?;
         d.set_item("tensions", tensions.into_pyarray(py))?;
         d.set_item("mass", model.mass())?;
         d.set_item("rest_length", model.chain.length / model.links as f64)?;
@@ -426,8 +431,8 @@ impl PyLumpedModel {
         })?;
         let d = PyDict::new(py);
         d.set_item("outcome", checks.iter().map(|c| outcome_name(c.outcome)).collect::<Vec<_>>())?;
-        let end: Vec<[f64; 3]> = checks.iter().map(|c| [c.end.lbar, c.end.tbar, c.end.c]).collect();
-        d.set_item("end", numpy::PyArray2::from_vec2(py, &end.iter().map(|e| e.to_vec()).collect::<Vec<_>>()).map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?)?;
+        let end: Vec<nalgebra::Vector3<f64>> = checks.iter().map(|c| nalgebra::Vector3::new(c.end.lbar, c.end.tbar, c.end.c)).collect();
+        d.set_item("end", rows3_array(py, &end)?)?;
         float_column(&d, &checks, "max_lambda", |c| c.max_lambda)?;
         int_column(&d, &checks, "points", |c| c.points as u32)?;
         Ok(d)

@@ -132,3 +132,9 @@ def test_a_failing_integration_is_reported_not_nan(chain):
     # A step budget far too small for the integration: the error says so.
     with pytest.raises(rotchain.ConvergenceError, match="did not converge"):
         chain._core.forward(np.array([40.0]), np.array([1e-6]), np.array([0.999]), 1e-14, 1e-300, None)
+
+
+@pytest.mark.parametrize("omega", [0.0, -1.0, np.nan, np.inf])
+def test_bad_rotation_speed(chain, omega):
+    with pytest.raises(ValueError, match="omega"):
+        chain.Lbar(omega)

@@ -70,9 +70,7 @@ class Chain:
 
     def Lbar(self, omega: float) -> float:
         """``L omega^2 / g`` for a rotation speed ``omega`` (rad/s)."""
-        if not (np.isfinite(omega) and omega > 0):
-            raise ValueError(f"omega = {omega} is outside its allowed range (0, inf)")
-        return self.length * omega**2 / self.g
+        return self._core.lbar(float(omega))
 
     def configuration(self, Lbar, Tbar, c, n_points=201, rtol=1e-10, atol=1e-12) -> Configuration:
         """The steady configuration at the cube point ``(Lbar, Tbar, c)``.
