@@ -17,6 +17,8 @@ use crate::error::{check_open, Error, Result};
 use rayon::prelude::*;
 use crate::ode::Tolerance;
 use crate::shape::{sensitivity, Point, Sensitivity};
+use faer::linalg::solvers::Solve;
+use faer::Mat;
 
 /// How a continuation ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,6 +112,13 @@ impl Problem<'_> {
     }
 }
 
+/// Whether `(Tbar, c)` is at the cube's faces `Tbar = 0`, `c = 0` or `c = 1`, where the
+/// coordinates themselves end (a bottom force that turns downwards, a chain leaving the
+/// fixed end flat): steps shrink there as at a fold, but the chain goes on out of the cube.
+fn at_faces(x: &[f64; 2]) -> bool {
+    x[0] < 1e-6 || x[1] < 1e-6 || x[1] > 1.0 - 1e-6
+}
+
 fn det(s: &Sensitivity) -> f64 {
     s.drho_dtbar * s.dz_dc - s.drho_dc * s.dz_dtbar
 }
@@ -165,7 +174,7 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
                     || (xn[1] - pred[1]).abs() > 0.02 + 0.1 * (h * tangent[1]).abs();
                 if det(&sn).signum() != det(&sens).signum() || far {
                     if h <= options.min_step {
-                        branch.outcome = Outcome::Fold;
+                        branch.outcome = if at_faces(&x) { Outcome::LeftCube } else { Outcome::Fold };
                         return Ok(branch);
                     }
                     dt = 0.25 * h;
@@ -178,7 +187,7 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
             }
             Corrected::Failed { outside } => {
                 if h <= options.min_step {
-                    branch.outcome = if outside { Outcome::LeftCube } else { Outcome::Fold };
+                    branch.outcome = if outside || at_faces(&x) { Outcome::LeftCube } else { Outcome::Fold };
                     return Ok(branch);
                 }
                 dt = 0.25 * h;
@@ -199,24 +208,65 @@ pub struct EdgeCheck {
     pub max_lambda: f64,
     /// Points along the branch.
     pub points: usize,
+    /// How far the chain lags behind the branch per unit speed along it (m s): at path
+    /// speed `ds/dt` the chain trails its quasi-static shape by up to `lag_gain ds/dt`.
+    pub lag_gain: f64,
+    /// The free oscillation a jump of the path acceleration `d2s/dt2` leaves behind, per
+    /// unit jump (m s^2).
+    pub transient_gain: f64,
 }
 
 /// Follows each edge (from a configuration along the straight control segment to a target
-/// control `(|r|, omega, h)`) and evaluates `lambda_max` along it; edges in parallel on the
-/// current rayon pool, each computed alone.
+/// control `(|r|, omega, h)`) and evaluates `lambda_max` and the quasi-static gains along
+/// it; edges in parallel on the current rayon pool, each computed alone.
+///
+/// The gains come from the first terms of the adiabatic expansion of the linearised
+/// dynamics `e' = J e - Y'` about the moving equilibrium `Y(s(t)) = (X(s), 0)` (node
+/// positions `X`, velocities zero in the rotating frame): `e = J^-1 Y' + J^-2 Y'' + ...`
+/// with `Y' = (X_s s', 0)` and `Y'' = (X_s s'' + X_ss s'^2, 0)`. The first term is the lag
+/// while moving (mostly the Coriolis force of the shape's own motion, which pushes the
+/// chain out of its plane), the second the free oscillation each jump of `s''` excites.
+/// Their sizes, the largest node displacement of `J^-1 (X_s, 0)` and `J^-2 (X_s, 0)`
+/// along the branch, are the gains; near a fold `J` becomes singular and they grow
+/// without bound, as quasi-statics fails there.
 pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &Options, tol: &Tolerance) -> Result<Vec<EdgeCheck>> {
     edges
         .par_iter()
         .enumerate()
         .map(|(i, (start, target))| {
             let br = follow(&model.chain, start, &[*target], options, tol).map_err(|e| e.at_element(i))?;
-            let mut max_lambda = f64::NEG_INFINITY;
-            for p in &br.points {
-                max_lambda = max_lambda.max(lambda_max(&model.equilibrium_jacobian(p)?)?);
+            let shapes = br.points.iter().map(|p| Ok(model.equilibrium(p)?.positions)).collect::<Result<Vec<_>>>()?;
+            let (mut max_lambda, mut lag_gain, mut transient_gain) = (f64::NEG_INFINITY, 0.0f64, 0.0f64);
+            for (k, p) in br.points.iter().enumerate() {
+                let jac = model.equilibrium_jacobian(p)?;
+                max_lambda = max_lambda.max(lambda_max(&jac)?);
+                if br.points.len() > 1 {
+                    let (a, b) = (k.saturating_sub(1), (k + 1).min(br.points.len() - 1));
+                    let dt = br.t[b] - br.t[a];
+                    let lu = jac.partial_piv_lu();
+                    let rhs = Mat::from_fn(jac.nrows(), 1, |j, _| {
+                        if j < jac.nrows() / 2 { (shapes[b][1 + j / 3][j % 3] - shapes[a][1 + j / 3][j % 3]) / dt } else { 0.0 }
+                    });
+                    let lag = lu.solve(&rhs);
+                    let transient = lu.solve(&lag);
+                    lag_gain = lag_gain.max(largest_displacement(&lag));
+                    transient_gain = transient_gain.max(largest_displacement(&transient));
+                }
             }
-            Ok(EdgeCheck { outcome: br.outcome, end: *br.points.last().unwrap_or(start), max_lambda, points: br.points.len() })
+            Ok(EdgeCheck { outcome: br.outcome, end: *br.points.last().unwrap_or(start), max_lambda, points: br.points.len(), lag_gain, transient_gain })
         })
         .collect()
+}
+
+/// The largest node displacement of a state vector `[x_1 .. x_{N-1}, xdot_1 .. ]`.
+fn largest_displacement(state: &Mat<f64>) -> f64 {
+    (0..state.nrows() / 6)
+        .map(|n| {
+            let d = (0..3).map(|j| state[(3 * n + j, 0)].powi(2)).sum::<f64>().sqrt();
+            // A singular Jacobian (a fold) gives no finite gain.
+            if d.is_finite() { d } else { f64::INFINITY }
+        })
+        .fold(0.0, f64::max)
 }
 
 enum Corrected {

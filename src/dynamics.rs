@@ -17,7 +17,7 @@
 
 use crate::chain::Chain;
 use crate::error::{check_open, Error, Result};
-use crate::lumped::{equilibrium, Equilibrium};
+use crate::lumped::{equilibrium, with_top, Equilibrium};
 use crate::shape::Point;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
@@ -315,6 +315,30 @@ impl LumpedModel {
             "equilibrium with air at (Lbar, Tbar, c) = ({}, {}, {}) after 50 Newton steps",
             p.lbar, p.tbar, p.c
         )))
+    }
+
+    /// The node positions of the chain turning steadily at a cube point, as it really
+    /// hangs: with air, the equilibrium with air (drag makes it trail out of its plane);
+    /// without, the drag-free one. Whatever the Jacobian is linearised about, this is the
+    /// shape a simulation settles to.
+    pub fn steady_shape(&self, p: &Point) -> Result<Vec<Vector3<f64>>> {
+        match self.air {
+            Some(_) => Ok(self.air_equilibrium(p)?.0.positions),
+            None => Ok(self.equilibrium(p)?.positions),
+        }
+    }
+
+    /// [`LumpedModel::steady_shape`] of the configuration near `p` whose lumped top is at
+    /// signed radius `r` and height `h` (m), where the robot holds it
+    /// ([`crate::lumped::with_top`]). Where no lumped configuration near `p` has that top
+    /// (at very small `Tbar` the links do not resolve the boundary layer at the fixed end),
+    /// the shape of `p` itself, whose top is the discretisation error away.
+    pub fn steady_shape_with_top(&self, p: &Point, r: f64, h: f64) -> Result<Vec<Vector3<f64>>> {
+        match with_top(&self.chain, p, self.links, self.stiffness, r, h) {
+            Ok(matched) => self.steady_shape(&matched),
+            Err(Error::NotConverged(_)) => self.steady_shape(p),
+            Err(e) => Err(e),
+        }
     }
 
     /// The Jacobian at the equilibrium of a cube point that [`LumpedModel::linearisation`]

@@ -21,6 +21,7 @@ use numpy::{Complex64, IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 pyo3::create_exception!(
@@ -275,14 +276,6 @@ impl PyChain {
         Ok((br.t.clone(), col(|p| p.lbar), col(|p| p.tbar), col(|p| p.c), outcome))
     }
 
-    /// The cube point near `(lbar, tbar, c)` whose lumped equilibrium has its top at `(r, h)`.
-    #[allow(clippy::too_many_arguments)]
-    fn lumped_with_top(&self, py: Python<'_>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64, r: f64, h: f64) -> PyResult<(f64, f64, f64)> {
-        let chain = self.inner;
-        let p = compute(py, || crate::lumped::with_top(&chain, &chain.point(lbar, tbar, c)?, links, stiffness, r, h))?;
-        Ok((p.lbar, p.tbar, p.c))
-    }
-
     /// The drag-free lumped equilibrium; a dict with positions `(N+1, 3)` and tensions `(N,)`.
     fn lumped<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64) -> PyResult<Bound<'py, PyDict>> {
         let chain = self.inner;
@@ -397,9 +390,30 @@ impl PyLumpedModel {
         Ok(d)
     }
 
+    /// The steady shapes `(n, N+1, 3)` of the configurations `points` (rows `(Lbar, Tbar,
+    /// c)`) moved so that the lumped top is at `tops` (rows `(signed r, h)`), in parallel.
+    fn steady_shapes<'py>(&self, py: Python<'py>, points: PyReadonlyArray2<'py, f64>, tops: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+        let (p, top) = (points.as_array(), tops.as_array());
+        if p.ncols() != 3 || top.ncols() != 2 || p.nrows() != top.nrows() {
+            return Err(PyValueError::new_err(format!("points {:?} and tops {:?} must be equally long rows of 3 and 2", p.shape(), top.shape())));
+        }
+        let rows: Vec<[f64; 5]> = (0..p.nrows()).map(|i| [p[(i, 0)], p[(i, 1)], p[(i, 2)], top[(i, 0)], top[(i, 1)]]).collect();
+        let model = self.inner;
+        let shapes = compute(py, || {
+            rows.par_iter()
+                .enumerate()
+                .map(|(i, q)| model.chain.point(q[0], q[1], q[2]).and_then(|pt| model.steady_shape_with_top(&pt, q[3], q[4])).map_err(|e| e.at_element(i)))
+                .collect::<Result<Vec<_>>>()
+        })?;
+        let flat: Vec<f64> = shapes.iter().flat_map(|s| s.iter().flat_map(|x| [x[0], x[1], x[2]])).collect();
+        let arr = numpy::ndarray::Array3::from_shape_vec((rows.len(), model.links + 1, 3), flat)
+            .map_err(|e| PyRuntimeError::new_err(format!("internal error in rotchain: {e}")))?;
+        Ok(arr.into_pyarray(py))
+    }
+
     /// The planner's edge checks: from each `starts` row `(Lbar, Tbar, c)` along the straight
     /// control segment to the `targets` row `(|r|, omega, h)`; a dict with `outcome` (list of
-    /// str), `end` `(n, 3)`, `max_lambda`, `points`.
+    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`.
     #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn check_edges<'py>(
@@ -435,6 +449,8 @@ impl PyLumpedModel {
         d.set_item("end", rows3_array(py, &end)?)?;
         float_column(&d, &checks, "max_lambda", |c| c.max_lambda)?;
         int_column(&d, &checks, "points", |c| c.points as u32)?;
+        float_column(&d, &checks, "lag_gain", |c| c.lag_gain)?;
+        float_column(&d, &checks, "transient_gain", |c| c.transient_gain)?;
         Ok(d)
     }
 

@@ -31,3 +31,19 @@ def random_cube(n, seed, Lbar=(0.5, 40.0), Tbar=(0.01, 21.0), c=(0.01, 0.999)):
         np.exp(rng.uniform(np.log(Tbar[0]), np.log(Tbar[1]), n)),
         rng.uniform(*c, n),
     )
+
+
+@pytest.fixture(scope="session")
+def paper_atlas(chain):
+    """The paper's cube at half its resolution (25^3, 10 links): about 6 s to sweep."""
+    model = rotchain.LumpedModel(chain, links=10)
+    grid = np.linspace(1, 40, 25), np.linspace(0.42, 21, 25), np.linspace(0.01, 0.999, 25)
+    return rotchain.sweep(model, *grid, progress=False)
+
+
+@pytest.fixture(scope="session")
+def first_mode_plan(paper_atlas):
+    """rest -> the first mode (lobes = 1), for the paper's robot."""
+    from rotchain.planner import Mode, plan
+
+    return plan(paper_atlas, "rest", Mode(lobes=1), rotchain.Manipulator.paper())

@@ -5,32 +5,33 @@ import numpy as np
 import pytest
 
 import rotchain
-from rotchain.planner import Mode, Plan, plan, segment_time
+from rotchain.planner import Mode, Plan, plan
 
 
 @pytest.fixture(scope="module")
-def atlas(chain):
-    model = rotchain.LumpedModel(chain, links=10)
-    return rotchain.sweep(model, np.linspace(1, 30, 16), np.linspace(0.3, 15, 14), np.linspace(0.02, 0.98, 25), progress=False)
+def atlas(paper_atlas):
+    return paper_atlas
 
 
 @pytest.fixture(scope="module")
-def found(atlas):
-    return plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), nodes=1500)
+def found(first_mode_plan):
+    return first_mode_plan
 
 
 def test_every_leg_meets_the_three_conditions(found, atlas, chain):
     assert found.found and len(found.waypoints) >= 2 and found.goals == [len(found.waypoints) - 1]
-    robot = rotchain.Manipulator()
+    robot = rotchain.Manipulator.paper()
     model = rotchain.LumpedModel(chain, links=10)
     goal = found.waypoints[-1]
-    assert chain.configuration(*goal).crossings == 1
+    assert chain.configuration(*goal).lobes == 1
+    # rest: the slowest rotation of the atlas, at its smallest amplitude
+    assert found.waypoints[0] == (1.0, 0.42, 0.01)
     for a, b, lam in zip(found.waypoints[:-1], found.waypoints[1:], found.edge_lambda):
         assert 0.1 < abs(a[2] - b[2]) < 0.5                     # condition 1
         qa, qb = chain.configuration(*a), chain.configuration(*b)
         seg = np.linspace(0, 1, 33)[:, None] * (np.array(qb.controls) - qa.controls) + qa.controls
         assert robot.feasible(seg[:, 0], seg[:, 1], seg[:, 2]).all()  # condition 3
-        br = rotchain.follow(chain, a, [qb.controls], model=model)
+        br = rotchain.follow(chain, a, [qb.controls], model=model, Tbar_max=42.0)
         assert br.outcome == "reached" and np.allclose(br.end, b, rtol=1e-6)  # arrives at b itself
         assert br.lambda_max.max() == pytest.approx(lam) and lam <= 1.0       # condition 2
     # The trajectory executes it: from the start's controls to the goal's, held 5 s there.
@@ -38,6 +39,33 @@ def test_every_leg_meets_the_three_conditions(found, atlas, chain):
     assert np.allclose([t["r"][0], t["omega"][0], t["h"][0]], chain.configuration(*found.waypoints[0]).controls)
     assert np.allclose([t["r"][-1], t["omega"][-1], t["h"][-1]], chain.configuration(*goal).controls)
     assert found.duration - t["waypoint_times"][-1] == pytest.approx(5.0, abs=0.02)
+
+
+def test_the_trajectory_carries_the_planned_configuration(found, chain):
+    t = found.trajectory
+    at = np.searchsorted(t["t"], t["waypoint_times"])
+    assert np.allclose(np.stack([t["Lbar"][at], t["Tbar"][at], t["c"][at]], axis=1), found.waypoints, rtol=1e-9)
+    # Between waypoints the configuration has the controls the robot is at (to the linear
+    # interpolation between the branch's points, 1/50 of a leg apart).
+    i = len(t["t"]) // 3
+    q = chain.configuration(t["Lbar"][i], t["Tbar"][i], t["c"][i])
+    assert np.allclose(q.controls, [t["r"][i], t["omega"][i], t["h"][i]], rtol=1e-4, atol=1e-9)
+    assert np.nanmax(t["lambda_max"]) <= 1.0 and not np.isnan(t["lambda_max"]).any()
+
+
+def test_legs_are_slow_enough_to_be_quasi_static(found, chain):
+    """On each leg the chain's lag (lag_gain ds/dt) stays below the transient, 2 mm."""
+    model = rotchain.LumpedModel(chain, links=10)
+    t = found.trajectory
+    starts, targets = found.waypoints[:-1], [chain.configuration(*b).controls for b in found.waypoints[1:]]
+    gains = rotchain.continuation.check_edges(model, starts, targets, Tbar_max=42.0)["lag_gain"]
+    wt = t["waypoint_times"]
+    for k, (a, b) in enumerate(zip(starts, targets)):
+        d = np.array(b) - chain.configuration(*a).controls
+        on = (t["t"] > wt[k]) & (t["t"] < wt[k + 1])
+        j = int(np.argmax(np.abs(d)))
+        ds_dt = np.abs(np.stack([t["r_dot"], t["omega_dot"], t["h_dot"]], axis=1)[on, j]) / abs(d[j])
+        assert gains[k] * ds_dt.max() <= 2e-3 * (1 + 1e-2)
 
 
 def test_lazy_checks_only_what_the_search_needs(found):
@@ -48,8 +76,8 @@ def test_lazy_checks_only_what_the_search_needs(found):
 def test_no_plan_says_which_condition_cut_it(atlas):
     p = plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), dc=(0.96, 0.97), nodes=500)
     assert not p.found and "before any stability check" in p.reason and "0.96 < |dc| < 0.97" in p.reason
-    p = plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), max_lambda=-1.0, nodes=500)
-    assert not p.found and "continuation checks" in p.reason
+    p = plan(atlas, "rest", Mode(crossings=1), rotchain.Manipulator(), max_lambda=-1.0, nodes=300, neighbours=4)
+    assert not p.found and "continuation checks" in p.reason and "lambda_max > -1.0 1/s" in p.reason
 
 
 def test_bad_starts_and_goals(atlas):
@@ -93,5 +121,9 @@ def test_plan_files_round_trip(found, tmp_path):
 def test_segment_time_is_toppras():
     robot = rotchain.Manipulator(rates=(0.01, 1.0, 0.02), accelerations=(0.02, 0.5, 0.05))
     a, b = (0.01, 5.0, 0.47), (0.02, 12.0, 0.49)
-    traj = robot.time_parameterise([a, b])
-    assert segment_time(a, b, robot.rates, robot.accelerations) == pytest.approx(traj["waypoint_times"][1], rel=1e-3)
+    for limits in [(np.inf, np.inf), (0.05, np.inf), (np.inf, 0.01), (0.2, 0.03)]:
+        traj = robot.time_parameterise([a, b], path_limits=[limits])
+        assert robot.segment_time(a, b, *limits) == pytest.approx(traj["waypoint_times"][1], rel=1e-3)
+    assert robot.segment_time(a, b, 0.05) == pytest.approx(1 / 0.05 + 0.05 / (0.5 / 7), rel=1e-12)  # coasts at ds/dt = 0.05
+    with pytest.raises(ValueError, match="path_limits"):
+        robot.time_parameterise([a, b], path_limits=[(0.0, 1.0)])

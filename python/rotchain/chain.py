@@ -75,7 +75,7 @@ class Chain:
     def configuration(self, Lbar, Tbar, c, n_points=201, rtol=1e-10, atol=1e-12) -> Configuration:
         """The steady configuration at the cube point ``(Lbar, Tbar, c)``.
 
-        The shape is integrated from the fixed end with adaptive Dormand–Prince 5(4) steps
+        The shape is integrated from the fixed end with adaptive Dormand–Prince 8(5,3) steps (DOP853)
         (relative tolerance ``rtol``, absolute ``atol``) and sampled at ``n_points``
         equally spaced arclengths from its dense output.
 

@@ -92,12 +92,48 @@ class Manipulator:
             ok &= np.asarray(c(r, omega, h), dtype=bool)
         return ok
 
-    def time_parameterise(self, waypoints, hold=0.0, dt=0.01) -> dict[str, np.ndarray]:
+    def _segment_limits(self, a, b, speed, acceleration):
+        """Rate and acceleration limits of each control on the straight segment ``a -> b``
+        whose path parameter is bounded by ``speed`` and ``acceleration``: a bound on
+        ``ds/dt`` is one on every control's rate in proportion to its change."""
+        step = np.abs(np.asarray(b, dtype=float) - np.asarray(a, dtype=float))
+        with np.errstate(invalid="ignore"):  # inf * 0 where a control does not change
+            vmax = np.minimum(self.rates, np.where(step > 0, speed * step, np.inf))
+            amax = np.minimum(self.accelerations, np.where(step > 0, acceleration * step, np.inf))
+        return vmax, amax
+
+    def segment_time(self, a, b, speed=np.inf, acceleration=np.inf) -> float:
+        """Time (s) of the time-optimal rest-to-rest motion along the straight control
+        segment ``a -> b`` (rows ``(abs(r), omega, h)``), with the path parameter ``s`` (0 to
+        1) bounded as in :meth:`time_parameterise`'s ``path_limits``. Along a straight line
+        the path speed is at most ``min_k vmax_k / |b_k - a_k|`` and its acceleration
+        ``min_k amax_k / |b_k - a_k|``, so the profile is bang-(coast)-bang: the closed form
+        of what toppra finds.
+
+        >>> robot = Manipulator(rates=(0.01, 1.0, 0.02), accelerations=(0.02, 0.5, 0.05))
+        >>> round(robot.segment_time((0.01, 5.0, 0.47), (0.02, 12.0, 0.49)), 3)   # omega limits it
+        9.0
+        """
+        d = np.abs(np.asarray(b, float) - np.asarray(a, float))
+        if not np.any(d > 0):
+            return 0.0
+        vmax, amax = self._segment_limits(a, b, speed, acceleration)
+        with np.errstate(divide="ignore"):
+            v = np.min(np.where(d > 0, vmax / d, np.inf))
+            acc = np.min(np.where(d > 0, amax / d, np.inf))
+        return float(2.0 * np.sqrt(1.0 / acc) if v * v / acc >= 1.0 else 1.0 / v + v / acc)
+
+    def time_parameterise(self, waypoints, hold=0.0, dt=0.01, path_limits=None) -> dict[str, np.ndarray]:
         """Times the control path through ``waypoints`` (rows ``(abs(r), omega, h)``), each
         segment a straight line in control space traversed as fast as :attr:`rates` and
         :attr:`accelerations` allow (time-optimal path parameterisation, by toppra), from
         rest to rest; the robot then holds each waypoint for ``hold`` seconds (a number, or
         one per waypoint; the paper held 5 s at each goal).
+
+        ``path_limits``, one row ``(speed, acceleration)`` per segment, further bounds the
+        segment's path parameter ``s`` (0 to 1 along it): ``ds/dt <= speed`` (1/s) and
+        ``|d2s/dt2| <= acceleration`` (1/s^2); the planner uses it to keep the chain
+        quasi-static.
 
         Returns a dict of arrays sampled every ``dt`` seconds: ``t`` (s), ``r`` (m),
         ``omega`` (rad/s), ``h`` (m), their time derivatives ``r_dot``, ``omega_dot``,
@@ -119,8 +155,12 @@ class Manipulator:
             raise ValueError(f"hold = {hold!r} must be non-negative seconds")
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt = {dt} is outside its allowed range (0, inf)")
-        vlim = np.array([[-v, v] for v in self.rates])
-        alim = np.array([[-a, a] for a in self.accelerations])
+        segments = len(w) - 1
+        if path_limits is None:
+            path_limits = np.full((segments, 2), np.inf)
+        path_limits = np.asarray(path_limits, dtype=np.float64)
+        if path_limits.shape != (segments, 2) or np.any(np.isnan(path_limits) | (path_limits <= 0)):
+            raise ValueError(f"path_limits must be {segments} rows of positive (speed, acceleration), got {path_limits.tolist()!r}")
         pieces = [(np.array([0.0]), w[:1], np.zeros((1, 3)))]
         waypoint_times = [0.0]
         t0 = 0.0
@@ -139,6 +179,8 @@ class Manipulator:
                 t0 = hold_at(k + 1, t0)
                 continue
             path = toppra.SplineInterpolator([0.0, 1.0], w[k : k + 2])
+            vmax, amax = self._segment_limits(w[k], w[k + 1], *path_limits[k])
+            vlim, alim = np.stack([-vmax, vmax], axis=1), np.stack([-amax, amax], axis=1)
             inst = toppra.algorithm.TOPPRA(
                 [toppra.constraint.JointVelocityConstraint(vlim), toppra.constraint.JointAccelerationConstraint(alim)],
                 path,

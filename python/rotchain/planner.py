@@ -13,13 +13,20 @@ drop those that fail, search again.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
 
 from .chain import Chain, _count
-from .continuation import check_edges
+from .continuation import check_edges, follow
 from .stability import Air, LumpedModel
+
+
+#: The share of a goal mode's stable feasible configurations, the most stable ones, that the
+#: search may end at (at least 20): the very most stable lie at the cube's corners, which
+#: few legs reach.
+GOAL_SHARE = 0.05
 
 
 @dataclass(frozen=True)
@@ -39,20 +46,6 @@ class Mode:
     def mask(self, atlas) -> np.ndarray:
         """The atlas configurations of this mode."""
         return atlas.lobes == self.lobes if self.lobes is not None else atlas.crossings == self.crossings
-
-
-def segment_time(a, b, rates, accelerations) -> float:
-    """Time-optimal rest-to-rest time of the straight control segment ``a -> b`` under box
-    limits on the control rates and accelerations: along the segment, the path speed is at
-    most ``min_k rates_k / |b_k - a_k|`` and its acceleration ``min_k acc_k / |b_k - a_k|``,
-    so the profile is bang-(coast)-bang. This is what toppra finds for a straight segment."""
-    d = np.abs(np.asarray(b, float) - np.asarray(a, float))
-    if not np.any(d > 0):
-        return 0.0
-    with np.errstate(divide="ignore"):
-        v = np.min(np.where(d > 0, np.asarray(rates) / d, np.inf))
-        acc = np.min(np.where(d > 0, np.asarray(accelerations) / d, np.inf))
-    return 2.0 * np.sqrt(1.0 / acc) if v * v / acc >= 1.0 else 1.0 / v + v / acc
 
 
 def model_of(source) -> LumpedModel:
@@ -139,21 +132,25 @@ class Plan:
         return cls([tuple(w) for w in doc["waypoints"]], doc["goals"], doc["edge_lambda"], traj, None, doc["reason"], doc.get("model"))
 
 
-def _resolve(atlas, spec, usable, what):
+def _resolve(atlas, chain, spec, usable, what):
     """Grid indices (flat) of a start or goal specification among the usable nodes."""
     if isinstance(spec, str):
         if spec != "rest":
             raise ValueError(f"{what} = {spec!r}: a string {what} must be 'rest'")
-        # The smallest-amplitude configuration the robot can hold: least |r|, then most h.
-        score = np.where(usable, np.abs(atlas.r) - 1e-9 * atlas.h, np.inf).ravel()
-        best = int(np.argmin(score))
-        if not np.isfinite(score[best]):
+        if not usable.any():
             raise ValueError(f"{what}: no stable feasible configuration in the atlas")
-        return [best]
+        # The chain nearly at rest: the slowest rotation the robot can hold stably, and at
+        # it the configuration of smallest amplitude (largest distance from the axis).
+        slowest = int(np.flatnonzero(usable.any(axis=(1, 2)))[0])
+        candidates = np.argwhere(usable[slowest])
+        amplitude = [np.abs(chain.configuration(atlas.Lbar[slowest], atlas.Tbar[j], atlas.c[k], n_points=101).rho).max() for j, k in candidates]
+        j, k = candidates[int(np.argmin(amplitude))]
+        return [int(np.ravel_multi_index((slowest, j, k), atlas.shape))]
     if isinstance(spec, Mode):
         score = np.where(usable & spec.mask(atlas), atlas.lambda_max, np.inf).ravel()
         order = np.argsort(score, kind="stable")
-        best = [int(i) for i in order[:5] if np.isfinite(score[i])]
+        count = max(20, int(GOAL_SHARE * np.isfinite(score).sum()))
+        best = [int(i) for i in order[:count] if np.isfinite(score[i])]
         if not best:
             raise ValueError(f"{what}: no stable feasible configuration of {spec} in the atlas")
         return best
@@ -172,20 +169,26 @@ def _resolve(atlas, spec, usable, what):
     return [int(np.ravel_multi_index(idx, atlas.shape))]
 
 
-def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), cost="time", nodes=3000, neighbours=10, hold=5.0, seed=0, max_rounds=200, threads=None) -> Plan:
+def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), cost="time", transient=2e-3, nodes=3000, neighbours=30, hold=5.0, seed=0, max_rounds=100, threads=None) -> Plan:
     """Plans a manipulation from ``start`` to ``goal`` over ``atlas`` for ``robot`` (a
     :class:`~rotchain.Manipulator`).
 
     ``start`` and each goal are ``(Lbar, Tbar, c)``, a :class:`Mode` (the most stable
-    feasible configurations of that mode are the candidates) or ``"rest"`` (the
-    smallest-amplitude feasible one); ``goal`` may be a list, reached in order. ``model``
-    (default: the atlas's own) gives ``lambda_max`` along the edges, which must stay at or
-    below ``max_lambda`` (1/s). Consecutive waypoints differ in ``c`` by ``dc[0]`` to
-    ``dc[1]``. ``cost`` is ``"time"`` (the robot's execution time of each segment) or
-    ``"length"`` (control-space length, in chain lengths and relative speed). At most
-    ``nodes`` stable feasible configurations (random, ``seed``) are joined to ``neighbours``
-    candidates each. Goals are held ``hold`` seconds. The edge checks run on ``threads``
-    threads (default: all cores).
+    feasible configurations of that mode are the candidates) or ``"rest"`` (the slowest
+    rotation the robot can hold stably, at its smallest amplitude); ``goal`` may be a list,
+    reached in order. ``model`` (default: the atlas's own) gives ``lambda_max`` along the
+    edges, which must stay at or below ``max_lambda`` (1/s). Consecutive waypoints differ
+    in ``c`` by ``dc[0]`` to ``dc[1]``. ``cost`` is ``"time"`` (the robot's execution time
+    of each segment) or ``"length"`` (control-space length, in chain lengths and relative
+    speed). At most ``nodes`` stable feasible configurations (random, ``seed``) are joined
+    to ``neighbours`` candidates each. Goals are held ``hold`` seconds. The edge checks run
+    on ``threads`` threads (default: all cores).
+
+    Each leg is executed slowly enough to be quasi-static: the chain's lag behind the
+    branch while it moves, and the free oscillation each change of the path's
+    acceleration leaves behind, stay below ``transient`` (m) by the linearised dynamics
+    along the branch (:func:`~rotchain.continuation.check_edges`). The air damps those
+    oscillations only over hours, so they add up over the legs.
     """
     import networkx as nx
     from scipy.spatial import cKDTree
@@ -197,6 +200,8 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
         raise ValueError(f"dc = {dc!r} must satisfy 0 <= dc[0] < dc[1] <= 1")
     if not (np.isfinite(max_lambda)):
         raise ValueError(f"max_lambda = {max_lambda} must be finite")
+    if not (np.isfinite(transient) and transient > 0):
+        raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
     nodes, neighbours, max_rounds = _count("nodes", nodes, 2), _count("neighbours", neighbours, 1), _count("max_rounds", max_rounds, 1)
     if not (np.isfinite(hold) and hold >= 0):
         raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
@@ -206,8 +211,8 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     length = float(atlas.metadata["chain"]["length"])
     usable = atlas.stable & atlas.feasible(robot)
     goals = goal if isinstance(goal, list) else [goal]
-    start_nodes = _resolve(atlas, start, usable, "start")
-    goal_nodes = [_resolve(atlas, g, usable, f"goal {k + 1}") for k, g in enumerate(goals)]
+    start_nodes = _resolve(atlas, model.chain, start, usable, "start")
+    goal_nodes = [_resolve(atlas, model.chain, g, usable, f"goal {k + 1}") for k, g in enumerate(goals)]
 
     rng = np.random.default_rng(seed)
     pool = np.flatnonzero(usable.ravel())
@@ -224,6 +229,12 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     graph.add_nodes_from(int(n) for n in chosen)
     omega_ref = float(np.max(atlas.omega))
     samples = np.linspace(0.0, 1.0, 16)
+
+    def weight(a, b, speed=np.inf, acceleration=np.inf):
+        if cost == "time":
+            return robot.segment_time(ctrl[a], ctrl[b], speed, acceleration)
+        return float(np.linalg.norm((ctrl[b] - ctrl[a]) / np.array([length, omega_ref, length])))
+
     for a in range(len(chosen)):
         picked = 0
         for b in np.atleast_1d(near[a])[1:]:
@@ -234,75 +245,121 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
             seg = ctrl[a][None, :] + samples[:, None] * (ctrl[b] - ctrl[a])[None, :]
             if not robot.feasible(seg[:, 0], seg[:, 1], seg[:, 2]).all():
                 continue
-            if cost == "time":
-                w = segment_time(ctrl[a], ctrl[b], robot.rates, robot.accelerations)
-            else:
-                d = (ctrl[b] - ctrl[a]) / np.array([length, omega_ref, length])
-                w = float(np.linalg.norm(d))
+            # Until checked, the weight is the robot's fastest time: a lower bound.
             for u, v in ((a, b), (b, a)):
-                graph.add_edge(int(chosen[u]), int(chosen[v]), weight=w)
+                graph.add_edge(int(chosen[u]), int(chosen[v]), weight=weight(u, v))
             picked += 1
     index = {int(n): k for k, n in enumerate(chosen)}
+    # The edge checks may leave the atlas's Tbar range, but not run off with a taut chain.
+    Tbar_max = 2.0 * float(atlas.Tbar[-1])
 
     def config(n):
         k = index[n]
         return (float(L[k]), float(T[k]), float(C[k]))
 
-    waypoints, goal_at, lambdas = [], [], []
-    current = start_nodes
-    for leg, targets in enumerate(goal_nodes):
-        sink = ("goal", leg)
-        graph.add_node(sink)
-        for g in targets:
-            graph.add_edge(g, sink, weight=0.0, valid=True)
-        source = ("start", leg)
-        graph.add_node(source)
-        for s in current:
-            graph.add_edge(source, s, weight=0.0, valid=True)
-        if not nx.has_path(graph, source, sink):
-            reason = (f"goal {leg + 1} is cut off from the start before any stability check: no chain of "
-                      f"waypoints with {lo} < |dc| < {hi} and feasible straight control segments joins them")
-            return Plan([config(n) for n in waypoints], goal_at, lambdas, None, graph, reason, described)
-        path = None
-        for _ in range(max_rounds):
-            try:
-                path = nx.shortest_path(graph, source, sink, weight="weight")
-            except nx.NetworkXNoPath:
-                path = None
+    # One search through every goal in order: a copy of the graph per leg, and from each
+    # goal candidate of leg k a free step into the copy of leg k + 1, so that the goal
+    # reached first is one from which the next can be reached.
+    legs = len(goal_nodes)
+    search = nx.DiGraph()
+    for k in range(legs):
+        search.add_edges_from(((u, k), (v, k), d) for u, v, d in graph.edges(data=True))
+    source, sink = "start", "goal"
+    search.add_edges_from((source, (s, 0), {"weight": 0.0}) for s in start_nodes)
+    for k, targets in enumerate(goal_nodes):
+        search.add_edges_from(((g, k), (g, k + 1) if k + 1 < legs else sink, {"weight": 0.0}) for g in targets)
+    failures = Counter()
+
+    def cut_off(why):
+        reached = nx.descendants(search, source)
+        leg = next(k for k, targets in enumerate(goal_nodes) if not any((g, k) in reached for g in targets))
+        return Plan([], [], [], None, graph, f"goal {leg + 1} is cut off from the start {why}", described)
+
+    if not nx.has_path(search, source, sink):
+        return cut_off(f"before any stability check: no chain of waypoints with {lo} < |dc| < {hi} and feasible straight control segments joins them")
+    # Lazy search in two phases. First the weights stay the robot's fastest times, which
+    # finds a path whose legs all pass the checks in few rounds. Then checked legs weigh
+    # their quasi-static times, and the search goes on within max_rounds; a shortest path
+    # whose legs are all checked is then optimal, and otherwise the best fully checked one
+    # is returned.
+    quasi_static = {}
+    found = False
+    for _ in range(max_rounds):
+        try:
+            path = nx.shortest_path(search, source, sink, weight="weight")
+        except nx.NetworkXNoPath:
+            if found:
                 break
-            hops = [(u, v) for u, v in zip(path[1:-2], path[2:-1]) if "valid" not in graph.edges[u, v]]
-            if not hops:
+            counts = ", ".join(f"{n} {why}" for why, n in failures.most_common())
+            return cut_off(f"by the continuation checks: every path through the graph has a leg that fails them (legs failed: {counts})")
+        hops = sorted({(u[0], v[0]) for u, v in zip(path[1:-1], path[2:-1]) if u[1] == v[1] and "valid" not in graph.edges[u[0], v[0]]})
+        if not hops:
+            if found:
                 break
-            out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], threads=threads)
-            for (u, v), outcome, end, lam in zip(hops, out["outcome"], out["end"], out["max_lambda"]):
-                arrived = outcome == "reached" and np.allclose(end, config(v), rtol=1e-6, atol=1e-9)
-                ok = arrived and lam <= max_lambda
-                graph.edges[u, v].update(valid=ok, max_lambda=float(lam), arrived=arrived)
-                if not ok:
-                    graph.remove_edge(u, v)
-        checked = path is not None and all(
-            graph.has_edge(u, v) and graph.edges[u, v].get("valid") for u, v in zip(path[1:-2], path[2:-1])
-        )
-        graph.remove_node(source)
-        graph.remove_node(sink)
-        if not checked:
-            reason = (
-                f"goal {leg + 1} is cut off from the start by the continuation checks: every path through the "
-                f"graph has a leg whose branch exceeds lambda_max = {max_lambda} 1/s or jumps to another configuration"
-                if path is None
-                else f"goal {leg + 1}: no path passed the continuation checks within {max_rounds} rounds"
-            )
-            return Plan([config(n) for n in waypoints], goal_at, lambdas, None, graph, reason, described)
-        nodes_on = path[1:-1]
-        if not waypoints:
-            waypoints.append(nodes_on[0])
-        for u, v in zip(nodes_on[:-1], nodes_on[1:]):
-            waypoints.append(v)
-            lambdas.append(graph.edges[u, v]["max_lambda"])
-        goal_at.append(len(waypoints) - 1)
-        current = [nodes_on[-1]]
-    controls = np.array([ctrl[index[n]] for n in waypoints])
-    holds = np.zeros(len(waypoints))
-    holds[goal_at] = hold
-    trajectory = robot.time_parameterise(controls, hold=holds) if len(waypoints) > 1 else None
+            found = True
+            for (u, v), w in quasi_static.items():
+                for leg in range(legs):
+                    search.edges[(u, leg), (v, leg)]["weight"] = w
+            continue
+        out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads)
+        for k, (u, v) in enumerate(hops):
+            arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=1e-6, atol=1e-9)
+            lam = float(out["max_lambda"][k])
+            speed, acceleration = transient / out["lag_gain"][k], transient / (4.0 * out["transient_gain"][k])
+            ok = arrived and lam <= max_lambda and speed > 0 and acceleration > 0
+            edge = graph.edges[u, v]
+            edge.update(valid=ok, max_lambda=lam, arrived=arrived, path_limits=(float(speed), float(acceleration)))
+            if ok:
+                quasi_static[u, v] = weight(index[u], index[v], speed, acceleration)
+                for leg in range(legs):
+                    search.edges[(u, leg), (v, leg)].update(valid=True, weight=quasi_static[u, v] if found else edge["weight"])
+            else:
+                failures[out["outcome"][k] if out["outcome"][k] != "reached" else
+                         "arrives at another configuration" if not arrived else
+                         f"lambda_max > {max_lambda} 1/s" if lam > max_lambda else "not quasi-static (a singular Jacobian)"] += 1
+                search.remove_edges_from(((u, leg), (v, leg)) for leg in range(legs))
+    if not found:
+        counts = ", ".join(f"{n} {why}" for why, n in failures.most_common())
+        return Plan([], [], [], None, graph, f"no path passed the continuation checks within {max_rounds} rounds (legs failed: {counts})", described)
+    checked = search.edge_subgraph((u, v) for u, v, d in search.edges(data=True) if d.get("valid") or u == source or v == sink or u[1] != v[1])
+    path = nx.shortest_path(checked, source, sink, weight="weight")
+    waypoints = [path[1][0]]
+    goal_at, lambdas, limits = [], [], []
+    for u, v in zip(path[1:-1], path[2:]):
+        if v == sink or u[1] != v[1]:
+            goal_at.append(len(waypoints) - 1)
+        else:
+            waypoints.append(v[0])
+            lambdas.append(graph.edges[u[0], v[0]]["max_lambda"])
+            limits.append(graph.edges[u[0], v[0]]["path_limits"])
+    trajectory = None
+    if len(waypoints) > 1:
+        controls = np.array([ctrl[index[n]] for n in waypoints])
+        holds = np.zeros(len(waypoints))
+        holds[goal_at] = hold
+        trajectory = robot.time_parameterise(controls, hold=holds, path_limits=limits)
+        trajectory.update(_along(model, [config(n) for n in waypoints], controls, holds, trajectory, Tbar_max))
     return Plan([config(n) for n in waypoints], goal_at, lambdas, trajectory, graph, None, described)
+
+
+def _along(model, waypoints, controls, holds, trajectory, Tbar_max) -> dict:
+    """The planned configuration ``Lbar, Tbar, c`` and its ``lambda_max`` at every sample
+    of the trajectory: during holds the waypoint, on each leg the branch the continuation
+    follows, at the point of it whose controls the robot has reached."""
+    t, wt = trajectory["t"], trajectory["waypoint_times"]
+    at = np.stack([np.abs(trajectory["r"]), trajectory["omega"], trajectory["h"]], axis=1)
+    # The robot arrives at waypoint k at wt[k] and holds it; then leg k starts.
+    last = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, len(waypoints) - 1)
+    cube = np.array(waypoints, dtype=float)[last]
+    lam = np.full(len(t), np.nan)
+    for k in range(len(waypoints) - 1):
+        br = follow(model.chain, waypoints[k], [controls[k + 1]], model=model, Tbar_max=Tbar_max)
+        lam[last == k] = br.lambda_max[0]
+        lam[last == k + 1] = br.lambda_max[-1]
+        on = (t > wt[k] + holds[k]) & (t < wt[k + 1])
+        d = controls[k + 1] - controls[k]
+        s = np.clip((at[on] - controls[k]) @ d / (d @ d), 0.0, 1.0)
+        for j, name in enumerate(("Lbar", "Tbar", "c")):
+            cube[on, j] = np.interp(s, br.t, getattr(br, name))
+        lam[on] = np.interp(s, br.t, br.lambda_max)
+    return {"Lbar": cube[:, 0], "Tbar": cube[:, 1], "c": cube[:, 2], "lambda_max": lam}

@@ -32,6 +32,11 @@ class Simulation:
         it is conserved, which measures the integration error.
     max_stretch : numpy.ndarray
         Largest relative stretch of a link (the constraint drift of the stiff links).
+    distance : numpy.ndarray or None
+        For a planned trajectory (one that carries the configuration along it, as a
+        :class:`~rotchain.Plan`'s does): the largest distance of a node from where the plan
+        puts it (m), the planned configuration's steady shape with air and its top where the
+        robot holds it; None otherwise.
     dt : float
         Integration step (s).
     """
@@ -43,6 +48,7 @@ class Simulation:
     lobes: np.ndarray
     energy: np.ndarray
     max_stretch: np.ndarray
+    distance: np.ndarray | None
     dt: float
 
 
@@ -53,15 +59,17 @@ def _sign_changes(a: np.ndarray) -> np.ndarray:
 
 def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.01, dt=None) -> Simulation:
     """Simulates the ``model`` chain in the inertial frame while the robot executes
-    ``trajectory`` (the timed controls of :meth:`Manipulator.time_parameterise`), from the
-    drag-free equilibrium of ``start`` (``(Lbar, Tbar, c)`` or a Configuration) turning
-    rigidly at its rotation speed.
+    ``trajectory`` (the timed controls of :meth:`Manipulator.time_parameterise`, or a
+    plan's), from the steady shape of ``start`` (``(Lbar, Tbar, c)`` or a Configuration)
+    turning rigidly at its rotation speed: with air, the equilibrium with air, where drag
+    makes the chain trail out of its plane.
 
     The bottom node is fixed, the top follows the end-effector path
     ``(abs(r) cos(theta), abs(r) sin(theta), h)``; gravity, the stiff links and (unless the
     model has none) the air act on the rest. Velocity Verlet with a step below the links'
     stability limit; ``duration`` defaults to the trajectory's, samples every
-    ``output_dt`` seconds.
+    ``output_dt`` seconds. A trajectory with the planned configuration along it (columns
+    ``Lbar``, ``Tbar``, ``c``) also gives the distance from the plan.
     """
     if hasattr(start, "Lbar"):
         start = (start.Lbar, start.Tbar, start.c)
@@ -74,11 +82,9 @@ def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.0
         raise ValueError(f"the trajectory starts at omega = {omega} rad/s, the start configuration turns at {q.omega} rad/s")
     # The lumped chain whose top is where the robot holds it: the continuous controls put
     # the lumped top a discretisation error away, and a jump there would ring the links.
-    r0, h0 = float(trajectory["r"][0]), float(trajectory["h"][0])
     side = -1.0 if q.r < 0 else 1.0
-    matched = model.chain._core.lumped_with_top(*start, model.links, model.stiffness, side * r0, h0)
-    eq = model.equilibrium(*matched)
-    x0 = np.ascontiguousarray(eq.positions)
+    r0, h0 = float(trajectory["r"][0]), float(trajectory["h"][0])
+    x0 = np.ascontiguousarray(model.steady_shape(*start, r=side * r0, h=h0))
     v0 = np.stack([-omega * x0[:, 1], omega * x0[:, 0], np.zeros(len(x0))], axis=1)
     # The frame turning with the configuration: at angle theta(t) (theta' = omega), the top
     # at x = signed r in it. Past the trajectory's end the robot holds its last controls.
@@ -96,6 +102,13 @@ def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.0
     p = out["positions"]
     cos, sin = np.cos(-th)[:, None], np.sin(-th)[:, None]
     rotating = np.stack([p[..., 0] * cos - p[..., 1] * sin, p[..., 0] * sin + p[..., 1] * cos, p[..., 2]], axis=-1)
+    distance = None
+    if all(k in trajectory for k in ("Lbar", "Tbar", "c")):
+        # Past the trajectory's end the plan holds its last configuration.
+        planned = np.stack([np.interp(out["t"], trajectory["t"], np.asarray(trajectory[k], dtype=float)) for k in ("Lbar", "Tbar", "c")], axis=1)
+        tops = np.stack([side * np.interp(out["t"], t_drive, r_t), np.interp(out["t"], t_drive, h_t)], axis=1)
+        shapes = model._core.steady_shapes(np.ascontiguousarray(planned), np.ascontiguousarray(tops))
+        distance = np.linalg.norm(rotating - shapes, axis=2).max(axis=1)
     rho = rotating[:, 1:, 0]
     return Simulation(
         t=out["t"],
@@ -105,6 +118,6 @@ def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.0
         lobes=_sign_changes(np.diff(rotating[..., 0], axis=1)),
         energy=out["energy"],
         max_stretch=out["max_stretch"],
+        distance=distance,
         dt=out["dt"],
     )
-

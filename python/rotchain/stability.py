@@ -94,6 +94,25 @@ class LumpedModel:
             return LumpedEquilibrium(**self._core.air_equilibrium(float(Lbar), float(Tbar), float(c)))
         return self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness)
 
+    def steady_shape(self, Lbar, Tbar, c, r=None, h=None) -> np.ndarray:
+        """Node positions ``(links + 1, 3)`` (m) of the chain turning steadily at
+        ``(Lbar, Tbar, c)``, in the rotating frame, as it really hangs: with air, the
+        equilibrium with air (trailing out of its plane), whatever the Jacobian is
+        linearised about. With ``r`` (signed) and ``h`` (m), the nearby lumped configuration
+        whose top is there instead, where a robot holding the continuous controls puts it.
+
+        >>> model = LumpedModel(Chain(), links=10)
+        >>> x = model.steady_shape(3.0, 2.0, 0.3)
+        >>> x.shape, bool(abs(x[1:-1, 1]).max() > 1e-6)     # drag pulls it out of its plane
+        ((11, 3), True)
+        """
+        if (r is None) != (h is None):
+            raise ValueError("steady_shape takes both r and h, or neither")
+        if r is None:
+            top = self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness).positions[-1]
+            r, h = top[0], top[2]
+        return self._core.steady_shapes(np.array([[Lbar, Tbar, c]], dtype=float), np.array([[r, h]], dtype=float))[0]
+
     def jacobian(self, Lbar, Tbar, c) -> np.ndarray:
         """The Jacobian ``df/dy`` (shape ``(6 (N-1), 6 (N-1))``) at the equilibrium."""
         return self._core.jacobian(float(Lbar), float(Tbar), float(c))

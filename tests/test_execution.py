@@ -1,0 +1,76 @@
+"""Simulated execution of plans: the planned one ends in its planned shape, and the paper's
+two failed transitions (straight control interpolation from rest to the first mode, and
+from the first mode to the second) fail in simulation too."""
+
+import numpy as np
+import pytest
+
+import rotchain
+from rotchain.continuation import check_edges
+
+
+@pytest.fixture(scope="module")
+def model(chain):
+    return rotchain.LumpedModel(chain, links=10)
+
+
+def direct(chain, a, b, **timing):
+    """Straight control interpolation from configuration a to b, held 10 s at b."""
+    return rotchain.Manipulator.paper().time_parameterise([chain.configuration(*a).controls, chain.configuration(*b).controls], hold=[0.0, 10.0], **timing)
+
+
+def held(sim, trajectory):
+    return sim.t >= trajectory["waypoint_times"][-1]
+
+
+def distance_from(model, sim, b, frames):
+    """Largest node distance (m) from b's steady shape, at each of the frames."""
+    q = model.chain.configuration(*b)
+    shape = model.steady_shape(*b, r=q.r, h=q.h)
+    return np.linalg.norm(sim.rotating[frames] - shape, axis=2).max(axis=1)
+
+
+def test_planned_execution_ends_in_the_planned_shape(first_mode_plan, model, chain):
+    p = first_mode_plan
+    sim = rotchain.simulate(model, p.waypoints[0], p.trajectory, output_dt=0.05)
+    goal = chain.configuration(*p.waypoints[-1])
+    hold = held(sim, p.trajectory)
+    assert sim.distance[0] < 1e-9                      # starts in its steady shape
+    assert set(sim.crossings[hold]) == {goal.crossings} and set(sim.lobes[hold]) == {goal.lobes}
+    assert sim.distance[hold].max() < 5e-3             # m; measured 2.9 mm
+    assert sim.distance.max() < 10e-3                  # m, all along; measured 4.8 mm
+
+
+def test_rest_straight_to_the_first_mode_fails_at_the_robots_speed(first_mode_plan, model, chain):
+    """The paper's A -> B: one leg with |dc| = 0.82. At the robot's speed the chain ends in
+    disarray; the continuation finds the branch leaving the cube (through Tbar = 0, c = 1),
+    so the planner would not take the leg. Executed as slowly as quasi-statics asks, the
+    chain does arrive at B: the failure is the speed."""
+    a, b = first_mode_plan.waypoints[0], first_mode_plan.waypoints[-1]
+    target = chain.configuration(*b)
+    check = check_edges(model, [a], [target.controls], Tbar_max=42.0)
+    assert check["outcome"] == ["left the cube"]
+    fast = direct(chain, a, b)
+    sim = rotchain.simulate(model, a, fast, output_dt=0.05)
+    hold = held(sim, fast)
+    assert distance_from(model, sim, b, hold).min() > 0.01 and len(set(sim.lobes[hold])) > 1
+    limits = [(2e-3 / check["lag_gain"][0], 2e-3 / (4 * check["transient_gain"][0]))]
+    slow = direct(chain, a, b, path_limits=limits)
+    sim = rotchain.simulate(model, a, slow, output_dt=0.5)
+    hold = held(sim, slow)
+    assert slow["waypoint_times"][1] > 50 * fast["waypoint_times"][1]
+    assert set(sim.lobes[hold]) == {target.lobes} and distance_from(model, sim, b, hold).max() < 1e-3
+
+
+def test_first_mode_straight_to_the_second_stays_in_the_first(first_mode_plan, paper_atlas, model, chain):
+    """The paper's B -> F, to the most stable second-mode configuration the robot can hold:
+    the chain stays in its first mode (one lobe), far from F."""
+    robot = rotchain.Manipulator.paper()
+    second = np.argwhere(paper_atlas.stable & paper_atlas.feasible(robot) & (paper_atlas.lobes == 2))
+    f = paper_atlas.point(tuple(second[np.argmin(paper_atlas.lambda_max[tuple(second.T)])]))
+    b = first_mode_plan.waypoints[-1]
+    trajectory = direct(chain, b, f)
+    sim = rotchain.simulate(model, b, trajectory, output_dt=0.05)
+    hold = held(sim, trajectory)
+    assert chain.configuration(*f).lobes == 2 and set(sim.lobes[hold]) == {1}
+    assert distance_from(model, sim, f, hold).min() > 0.1
