@@ -51,25 +51,21 @@ def test_atlas_presets_and_errors(tmp_path, capsys):
     assert "c grid" in capsys.readouterr().err
 
 
-def test_plan_and_simulate_commands(tmp_path, capsys):
+def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):
     import numpy as np
 
-    import rotchain
-
-    model = rotchain.LumpedModel(rotchain.Chain(), links=10)
-    atlas = rotchain.sweep(model, np.linspace(1, 30, 16), np.linspace(0.3, 15, 14), np.linspace(0.02, 0.98, 25), progress=False)
-    atlas.save(tmp_path / "atlas.h5")
+    paper_atlas.save(tmp_path / "atlas.h5")
     plan_file, figs = tmp_path / "plan.json", tmp_path / "figs"
-    code = main(["plan", "--atlas", str(tmp_path / "atlas.h5"), "--goal", "crossings=1", "--robot", "free", "--nodes", "1500",
+    code = main(["plan", "--atlas", str(tmp_path / "atlas.h5"), "--goal", "lobes=1", "--robot", "paper",
                  "-o", str(plan_file), "--figures", str(figs)])
     text = capsys.readouterr().out
     assert code == 0, text
-    assert "waypoint" in text and "duration" in text and plan_file.exists()
-    assert main(["simulate", str(plan_file), "--links", "6", "--output-dt", "0.1", "-o", str(tmp_path / "run.npz"), "--figures", str(figs)]) == 0
+    assert "waypoint" in text and "duration" in text and "candidate legs checked" in text and plan_file.exists()
+    assert main(["simulate", str(plan_file), "--output-dt", "0.1", "-o", str(tmp_path / "run.npz"), "--figures", str(figs)]) == 0
     text = capsys.readouterr().out
-    assert "simulated" in text and "goal at t =" in text
+    assert "simulated" in text and "planned crossings 0, lobes 1; held to" in text and "simulated crossings 0, lobes 1," in text
     run = np.load(tmp_path / "run.npz")
-    assert run["positions"].shape[1:] == (7, 3) and run["crossings"].shape == run["t"].shape
+    assert run["positions"].shape[1:] == (11, 3) and run["crossings"].shape == run["t"].shape == run["distance"].shape
     assert sorted(p.name for p in figs.iterdir()) == ["plan_controls.png", "plan_path.png", "simulation_modes.png", "simulation_shapes.png"]
 
 

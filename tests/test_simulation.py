@@ -15,12 +15,11 @@ def test_a_stable_rotation_is_kept(chain):
     q = chain.configuration(3.0, 2.0, 0.3)
     sim = rotchain.simulate(model, q, hold(q, 3.0), output_dt=0.05)
     assert sim.positions.shape == (sim.t.size, 11, 3) and sim.t[-1] == pytest.approx(3.0, abs=0.01)
-    # It starts on the drag-free shape, which the drag displaces (the exact equilibrium with
-    # air lags by tens of micrometres): it swings about that, slowly damped, and no further.
+    # It starts on its steady shape with air, which lags the drag-free one by tens of
+    # micrometres, and stays there to a small part of that lag.
     drift = np.abs(sim.rotating - sim.rotating[0]).max()
-    exact = rotchain.LumpedModel(chain, links=10, equilibrium="with_air").equilibrium(3.0, 2.0, 0.3)
-    lag = np.abs(exact.positions - model.equilibrium(3.0, 2.0, 0.3).positions).max()
-    assert lag < 1e-4 * chain.length and drift < 3 * lag, (drift, lag)
+    lag = np.abs(model.steady_shape(3.0, 2.0, 0.3) - model.equilibrium(3.0, 2.0, 0.3).positions).max()
+    assert 1e-6 < lag < 1e-4 * chain.length and drift < 0.01 * lag, (drift, lag)
     assert np.all(sim.crossings == q.crossings) and np.all(sim.lobes == q.lobes)
     # The top follows the robot: at signed r in the rotating frame.
     assert np.allclose(sim.rotating[:, -1, 0], q.r, atol=1e-9) and np.all(sim.max_stretch < 1e-4)
@@ -28,8 +27,10 @@ def test_a_stable_rotation_is_kept(chain):
 
 def test_an_unstable_rotation_is_lost(chain):
     model = rotchain.LumpedModel(chain, links=10)
-    q = chain.configuration(11.0, 1.0, 0.6)
-    assert model.lambda_max(11.0, 1.0, 0.6) > 1.0
+    # Started on its steady shape, only the equilibrium's residual (1e-6 g) seeds the
+    # departure: a fast-growing configuration shows it within the run.
+    q = chain.configuration(20.0, 1.5, 0.3)
+    assert model.lambda_max(20.0, 1.5, 0.3) > 3.0
     sim = rotchain.simulate(model, q, hold(q, 8.0), output_dt=0.05)
     dev = np.abs(sim.rotating - sim.rotating[0]).max(axis=(1, 2))
     assert dev[-1] > 0.01 * chain.length and dev[-1] > 100 * dev[10]

@@ -7,6 +7,7 @@ import argparse
 import os
 import pathlib
 import sys
+import time
 
 import numpy as np
 
@@ -146,15 +147,20 @@ def _plan(args) -> int:
     atlas = Atlas.load(args.atlas)
     robot = _robot(args.robot)
     goals = [_target(g) for g in args.goal]
-    result = plan(atlas, _target(args.start), goals, robot, max_lambda=args.max_lambda, dc=tuple(args.dc), cost=args.cost, nodes=args.nodes, hold=args.hold)
+    began = time.perf_counter()
+    result = plan(atlas, _target(args.start), goals, robot, max_lambda=args.max_lambda, dc=tuple(args.dc), cost=args.cost,
+                  transient=args.transient, nodes=args.nodes, neighbours=args.neighbours, hold=args.hold, max_rounds=args.max_rounds)
+    took = time.perf_counter() - began
+    checked = sum(1 for _, _, d in result.graph.edges(data=True) if "valid" in d)
     if not result.found:
-        print(f"no plan: {result.reason}")
+        print(f"no plan ({took:.1f} s): {result.reason}")
         return 1
     result.save(args.output)
     rows = [[name, f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}", "goal" if k in result.goals else "",
              "" if k == 0 else f"{result.edge_lambda[k - 1]:.2e}"] for k, (name, w) in enumerate(zip(plots._letters(len(result.waypoints)), result.waypoints))]
     print(_table(rows, ["waypoint", "Lbar", "Tbar", "c", "", "max lambda on the leg [1/s]"]))
     print(f"\nduration {result.duration:.1f} s (holds {args.hold:g} s at each goal), largest lambda_max {max(result.edge_lambda):.2e} 1/s")
+    print(f"planned in {took:.1f} s; {checked} of {result.graph.number_of_edges()} candidate legs checked by continuation")
     print(f"written: {args.output}")
     if args.figures:
         paths = [
@@ -178,13 +184,21 @@ def _simulate(args) -> int:
     sim = simulate(model, p.waypoints[0], p.trajectory, output_dt=args.output_dt)
     out = pathlib.Path(args.output)
     np.savez_compressed(out, t=sim.t, positions=sim.positions, rotating=sim.rotating, crossings=sim.crossings,
-                        lobes=sim.lobes, energy=sim.energy, max_stretch=sim.max_stretch)
+                        lobes=sim.lobes, energy=sim.energy, max_stretch=sim.max_stretch, distance=sim.distance)
     goal_times = p.trajectory["waypoint_times"][p.goals]
     print(f"simulated {sim.t[-1]:.1f} s at {model.links} links (step {sim.dt:.2e} s); largest link stretch {sim.max_stretch.max():.1e}")
+    print(f"largest distance from the plan {1e3 * sim.distance.max():.1f} mm")
+    tr = p.trajectory
+    moving = np.abs(tr["r_dot"]) + np.abs(tr["omega_dot"]) + np.abs(tr["h_dot"]) > 0
     for k, tg in zip(p.goals, goal_times):
-        f = int(np.searchsorted(sim.t, tg))
+        # The robot holds the goal until it moves on (or to the end).
+        after = np.flatnonzero((tr["t"] > tg) & moving)
+        until = tr["t"][after[0]] if after.size else sim.t[-1]
+        held = (sim.t >= tg) & (sim.t <= until)
         q = model.chain.configuration(*p.waypoints[k])
-        print(f"goal at t = {tg:.1f} s: planned crossings {q.crossings}, lobes {q.lobes}; simulated crossings {sim.crossings[f]}, lobes {sim.lobes[f]}")
+        seen = lambda a: "/".join(str(v) for v in np.unique(a[held]))  # noqa: E731
+        print(f"goal at t = {tg:.1f} s: planned crossings {q.crossings}, lobes {q.lobes}; held to t = {until:.1f} s, "
+              f"simulated crossings {seen(sim.crossings)}, lobes {seen(sim.lobes)}, distance from the plan up to {1e3 * sim.distance[held].max():.1f} mm")
     print(f"at the end: crossings {sim.crossings[-1]}, lobes {sim.lobes[-1]}\nwritten: {out}")
     if args.figures:
         paths = [
@@ -233,7 +247,10 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument("--max-lambda", type=float, default=1.0, help="largest lambda_max allowed along a leg (1/s)")
     pl.add_argument("--dc", type=float, nargs=2, default=(0.1, 0.5), metavar=("MIN", "MAX"), help="allowed |c_i - c_j| between waypoints")
     pl.add_argument("--cost", choices=("time", "length"), default="time")
+    pl.add_argument("--transient", type=float, default=2e-3, help="largest lag and free oscillation each leg may cause (m); sets how slowly legs run")
     pl.add_argument("--nodes", type=int, default=3000, help="stable feasible configurations in the search graph")
+    pl.add_argument("--neighbours", type=int, default=30, help="candidate legs from each configuration")
+    pl.add_argument("--max-rounds", type=int, default=100, help="rounds of lazy edge checks")
     pl.add_argument("--hold", type=float, default=5.0, help="seconds held at each goal")
     pl.add_argument("-o", "--output", required=True, help="plan file (JSON)")
     pl.add_argument("--figures", metavar="DIR")

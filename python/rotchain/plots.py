@@ -209,16 +209,23 @@ def simulation_shapes(sim, path, snapshots=6):
 
 
 def simulation_modes(sim, path, goal_times=()):
-    """Crossings and lobes of the simulated chain over time, goal times marked."""
+    """Crossings and lobes of the simulated chain over time, goal times marked, and below
+    them its distance from the plan when the run has one."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 3.4))
+    rows = 1 if sim.distance is None else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 3.4 * rows), sharex=True, squeeze=False)
+    ax = axes[0, 0]
     ax.step(sim.t, sim.crossings, where="post", label="crossings")
     ax.step(sim.t, sim.lobes, where="post", label="lobes")
-    for tg in goal_times:
-        ax.axvline(tg, color="k", lw=0.8, ls=":")
-    ax.set_xlabel("t (s)")
     ax.set_ylabel("count")
     ax.legend()
-    ax.grid(alpha=0.3)
+    if sim.distance is not None:
+        axes[1, 0].plot(sim.t, 1e3 * sim.distance, lw=0.8)
+        axes[1, 0].set_ylabel("distance from the plan (mm)")
+    for a in axes[:, 0]:
+        for tg in goal_times:
+            a.axvline(tg, color="k", lw=0.8, ls=":")
+        a.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t (s)")
     fig.tight_layout()
     return _save(fig, path)
