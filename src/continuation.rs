@@ -12,7 +12,7 @@
 //! shrink to nothing while the tangent grows.
 
 use crate::chain::Chain;
-use crate::dynamics::{lambda_max, LumpedModel};
+use crate::dynamics::{eigenvalues, LumpedModel};
 use crate::error::{check_open, Error, Result};
 use rayon::prelude::*;
 use crate::ode::Tolerance;
@@ -212,23 +212,32 @@ pub struct EdgeCheck {
     /// speed `ds/dt` the chain trails its quasi-static shape by up to `lag_gain ds/dt`.
     pub lag_gain: f64,
     /// The free oscillation a jump of the path acceleration `d2s/dt2` leaves behind, per
-    /// unit jump (m s^2).
+    /// unit jump (m s^2): `|X_s| / |lambda|^2` of the slowest mode, the largest along the
+    /// branch.
     pub transient_gain: f64,
+    /// The smallest `|lambda|` along the branch (1/s): the slowest mode's rate.
+    pub slowest: f64,
 }
 
 /// Follows each edge (from a configuration along the straight control segment to a target
 /// control `(|r|, omega, h)`) and evaluates `lambda_max` and the quasi-static gains along
 /// it; edges in parallel on the current rayon pool, each computed alone.
 ///
-/// The gains come from the first terms of the adiabatic expansion of the linearised
-/// dynamics `e' = J e - Y'` about the moving equilibrium `Y(s(t)) = (X(s), 0)` (node
-/// positions `X`, velocities zero in the rotating frame): `e = J^-1 Y' + J^-2 Y'' + ...`
-/// with `Y' = (X_s s', 0)` and `Y'' = (X_s s'' + X_ss s'^2, 0)`. The first term is the lag
-/// while moving (mostly the Coriolis force of the shape's own motion, which pushes the
-/// chain out of its plane), the second the free oscillation each jump of `s''` excites.
-/// Their sizes, the largest node displacement of `J^-1 (X_s, 0)` and `J^-2 (X_s, 0)`
-/// along the branch, are the gains; near a fold `J` becomes singular and they grow
-/// without bound, as quasi-statics fails there.
+/// The gains come from the linearised dynamics `e' = J e - Y'` of the deviation `e` from
+/// the moving equilibrium `Y(s(t)) = (X(s), 0)` (node positions `X`, velocities zero in the
+/// rotating frame), `Y' = (X_s s', 0)`. At steady path speed `s'` the deviation settles to
+/// `J^-1 Y'`, the first term of the adiabatic expansion: the chain lags its branch, mostly
+/// by the Coriolis force of the shape's own motion, which pushes it out of its plane. Its
+/// largest node displacement per unit `s'` along the branch is `lag_gain`. A change of
+/// `s'` over a time short against a mode's period `1/|lambda|` leaves that mode
+/// oscillating with up to `|X_s| s'' / |lambda|^2` (an oscillator whose rest point
+/// accelerates): `transient_gain` takes the slowest mode and the largest `|X_s|` along
+/// the branch. (The next term of the expansion, `J^-2 Y''`, gave a third of this on the
+/// legs measured, because the gyroscopic modes are far from orthogonal; and even this
+/// undershoots when `s'` changes within one period, so the planner also stretches speed
+/// changes over a period of the slowest mode, `slowest`.)
+/// Near a fold `J` becomes singular and both gains grow without bound, as quasi-statics
+/// fails there.
 pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &Options, tol: &Tolerance) -> Result<Vec<EdgeCheck>> {
     edges
         .par_iter()
@@ -236,24 +245,28 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
         .map(|(i, (start, target))| {
             let br = follow(&model.chain, start, &[*target], options, tol).map_err(|e| e.at_element(i))?;
             let shapes = br.points.iter().map(|p| Ok(model.equilibrium(p)?.positions)).collect::<Result<Vec<_>>>()?;
-            let (mut max_lambda, mut lag_gain, mut transient_gain) = (f64::NEG_INFINITY, 0.0f64, 0.0f64);
+            let (mut max_lambda, mut lag_gain, mut transient_gain, mut slowest_all) = (f64::NEG_INFINITY, 0.0f64, 0.0f64, f64::INFINITY);
             for (k, p) in br.points.iter().enumerate() {
                 let jac = model.equilibrium_jacobian(p)?;
-                max_lambda = max_lambda.max(lambda_max(&jac)?);
+                let ev = eigenvalues(&jac)?;
+                max_lambda = max_lambda.max(ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max));
+                let slowest = ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min);
+                slowest_all = slowest_all.min(slowest);
                 if br.points.len() > 1 {
                     let (a, b) = (k.saturating_sub(1), (k + 1).min(br.points.len() - 1));
                     let dt = br.t[b] - br.t[a];
-                    let lu = jac.partial_piv_lu();
                     let rhs = Mat::from_fn(jac.nrows(), 1, |j, _| {
                         if j < jac.nrows() / 2 { (shapes[b][1 + j / 3][j % 3] - shapes[a][1 + j / 3][j % 3]) / dt } else { 0.0 }
                     });
-                    let lag = lu.solve(&rhs);
-                    let transient = lu.solve(&lag);
-                    lag_gain = lag_gain.max(largest_displacement(&lag));
-                    transient_gain = transient_gain.max(largest_displacement(&transient));
+                    lag_gain = lag_gain.max(largest_displacement(&jac.partial_piv_lu().solve(&rhs)));
+                    let shape_speed = largest_displacement(&rhs);
+                    transient_gain = transient_gain.max(if slowest > 0.0 { shape_speed / (slowest * slowest) } else { f64::INFINITY });
                 }
             }
-            Ok(EdgeCheck { outcome: br.outcome, end: *br.points.last().unwrap_or(start), max_lambda, points: br.points.len(), lag_gain, transient_gain })
+            if !max_lambda.is_finite() {
+                return Err(Error::NotConverged("eigenvalues are not finite".into()).at_element(i));
+            }
+            Ok(EdgeCheck { outcome: br.outcome, end: *br.points.last().unwrap_or(start), max_lambda, points: br.points.len(), lag_gain, transient_gain, slowest: slowest_all })
         })
         .collect()
 }

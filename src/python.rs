@@ -413,7 +413,7 @@ impl PyLumpedModel {
 
     /// The planner's edge checks: from each `starts` row `(Lbar, Tbar, c)` along the straight
     /// control segment to the `targets` row `(|r|, omega, h)`; a dict with `outcome` (list of
-    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`.
+    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`, `slowest`.
     #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn check_edges<'py>(
@@ -451,6 +451,7 @@ impl PyLumpedModel {
         int_column(&d, &checks, "points", |c| c.points as u32)?;
         float_column(&d, &checks, "lag_gain", |c| c.lag_gain)?;
         float_column(&d, &checks, "transient_gain", |c| c.transient_gain)?;
+        float_column(&d, &checks, "slowest", |c| c.slowest)?;
         Ok(d)
     }
 

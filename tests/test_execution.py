@@ -14,9 +14,10 @@ def model(chain):
     return rotchain.LumpedModel(chain, links=10)
 
 
-def direct(chain, a, b, **timing):
-    """Straight control interpolation from configuration a to b, held 10 s at b."""
-    return rotchain.Manipulator.paper().time_parameterise([chain.configuration(*a).controls, chain.configuration(*b).controls], hold=[0.0, 10.0], **timing)
+def direct(chain, a, b):
+    """Straight control interpolation from configuration a to b at the robot's speed, held
+    10 s at b."""
+    return rotchain.Manipulator.paper().time_parameterise([chain.configuration(*a).controls, chain.configuration(*b).controls], hold=[0.0, 10.0])
 
 
 def held(sim, trajectory):
@@ -41,6 +42,18 @@ def test_planned_execution_ends_in_the_planned_shape(first_mode_plan, model, cha
     assert sim.distance.max() < 10e-3                  # m, all along; measured 4.8 mm
 
 
+@pytest.mark.parametrize("lag", [2e-3, 1e-3])
+def test_the_chain_lags_the_plan_as_predicted(model, lag):
+    """Moving at ds/dt, the chain trails its branch by lag_gain ds/dt: timed for a lag of
+    1 or 2 mm, it trails by that in the middle of the leg (measured 0.86-1.10 mm and
+    1.76-2.18 mm)."""
+    robot = rotchain.Manipulator(rates=(10.0, 100.0, 10.0), accelerations=(10.0, 100.0, 10.0))
+    trajectory = rotchain.quasi_static_trajectory(model, robot, [(4.184, 1.68, 0.293), (4.98, 2.1, 0.454)], transient=lag)
+    sim = rotchain.simulate(model, (4.184, 1.68, 0.293), trajectory, output_dt=0.02)
+    middle = (sim.t > 0.3 * sim.t[-1]) & (sim.t < 0.7 * sim.t[-1])
+    assert 0.7 * lag < sim.distance[middle].max() < 1.3 * lag
+
+
 def test_rest_straight_to_the_first_mode_fails_at_the_robots_speed(first_mode_plan, model, chain):
     """The paper's A -> B: one leg with |dc| = 0.82. At the robot's speed the chain ends in
     disarray; the continuation finds the branch leaving the cube (through Tbar = 0, c = 1),
@@ -54,8 +67,7 @@ def test_rest_straight_to_the_first_mode_fails_at_the_robots_speed(first_mode_pl
     sim = rotchain.simulate(model, a, fast, output_dt=0.05)
     hold = held(sim, fast)
     assert distance_from(model, sim, b, hold).min() > 0.01 and len(set(sim.lobes[hold])) > 1
-    limits = [(2e-3 / check["lag_gain"][0], 2e-3 / (4 * check["transient_gain"][0]))]
-    slow = direct(chain, a, b, path_limits=limits)
+    slow = rotchain.quasi_static_trajectory(model, rotchain.Manipulator.paper(), [a, b], hold=[0.0, 10.0])
     sim = rotchain.simulate(model, a, slow, output_dt=0.5)
     hold = held(sim, slow)
     assert slow["waypoint_times"][1] > 50 * fast["waypoint_times"][1]

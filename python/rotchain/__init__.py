@@ -16,7 +16,7 @@ from .sweep import sweep
 from .continuation import Branch, follow
 from .manipulator import Manipulator, end_effector
 from .simulation import Simulation, simulate
-from .planner import Mode, Plan, plan
+from .planner import Mode, Plan, plan, quasi_static_trajectory
 
 __all__ = [
     "Chain",
@@ -35,6 +35,7 @@ __all__ = [
     "Mode",
     "Plan",
     "plan",
+    "quasi_static_trajectory",
     "ConvergenceError",
     "PAPER_STIFFNESS",
     "__version__",

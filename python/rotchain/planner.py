@@ -305,7 +305,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
         for k, (u, v) in enumerate(hops):
             arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=1e-6, atol=1e-9)
             lam = float(out["max_lambda"][k])
-            speed, acceleration = transient / out["lag_gain"][k], transient / (4.0 * out["transient_gain"][k])
+            speed, acceleration = _path_limits(out, k, transient)
             ok = arrived and lam <= max_lambda and speed > 0 and acceleration > 0
             edge = graph.edges[u, v]
             edge.update(valid=ok, max_lambda=lam, arrived=arrived, path_limits=(float(speed), float(acceleration)))
@@ -334,12 +334,49 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
             limits.append(graph.edges[u[0], v[0]]["path_limits"])
     trajectory = None
     if len(waypoints) > 1:
-        controls = np.array([ctrl[index[n]] for n in waypoints])
         holds = np.zeros(len(waypoints))
         holds[goal_at] = hold
-        trajectory = robot.time_parameterise(controls, hold=holds, path_limits=limits)
-        trajectory.update(_along(model, [config(n) for n in waypoints], controls, holds, trajectory, Tbar_max))
+        trajectory = quasi_static_trajectory(model, robot, [config(n) for n in waypoints], hold=holds, path_limits=limits, Tbar_max=Tbar_max)
     return Plan([config(n) for n in waypoints], goal_at, lambdas, trajectory, graph, None, described)
+
+
+def _path_limits(gains, k, transient):
+    """The path speed (1/s) and acceleration (1/s^2) of leg ``k`` of an edge check that keep
+    it quasi-static: the lag ``lag_gain ds/dt`` and the oscillations left by the four
+    changes of acceleration of a bang-coast-bang profile, ``4 transient_gain d2s/dt2``,
+    below ``transient``; and speed changes spread over a period of the slowest mode, as a
+    quicker change kicks it like a step (measured: twice the lag, 4.1 mm for 2 mm)."""
+    speed = transient / gains["lag_gain"][k]
+    acceleration = min(transient / (4.0 * gains["transient_gain"][k]), speed * gains["slowest"][k] / (2.0 * np.pi))
+    return float(speed), float(acceleration)
+
+
+def quasi_static_trajectory(model, robot, waypoints, hold=0.0, transient=2e-3, path_limits=None, Tbar_max=42.0) -> dict:
+    """The timed controls that lead the chain through the configurations ``waypoints``
+    (rows ``(Lbar, Tbar, c)``) along straight control segments, each as fast as ``robot``
+    allows while the chain's lag and the free oscillations it is left with stay below
+    ``transient`` (m) by :func:`~rotchain.continuation.check_edges`' gains (or within
+    the given ``path_limits``, one ``(speed, acceleration)`` row per leg). As
+    :meth:`Manipulator.time_parameterise`, plus the planned configuration ``Lbar, Tbar,
+    c`` and its ``lambda_max`` (of ``model``) at every sample, for :func:`simulate`.
+
+    >>> from rotchain import Chain, LumpedModel, Manipulator
+    >>> model = LumpedModel(Chain(), links=10)
+    >>> t = quasi_static_trajectory(model, Manipulator(), [(3.0, 2.0, 0.3), (3.5, 2.2, 0.45)])
+    >>> f"{t['waypoint_times'][1]:.1f} s", round(float(t["c"][-1]), 6)
+    ('2.1 s', 0.45)
+    """
+    waypoints = [tuple(float(x) for x in w) for w in waypoints]
+    controls = np.array([model.chain.configuration(*w).controls for w in waypoints])
+    if path_limits is None:
+        if not (np.isfinite(transient) and transient > 0):
+            raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
+        gains = check_edges(model, waypoints[:-1], controls[1:], Tbar_max=Tbar_max)
+        path_limits = [_path_limits(gains, k, transient) for k in range(len(waypoints) - 1)]
+    holds = np.broadcast_to(np.asarray(hold, dtype=np.float64), (len(waypoints),))
+    trajectory = robot.time_parameterise(controls, hold=holds, path_limits=path_limits)
+    trajectory.update(_along(model, waypoints, controls, holds, trajectory, Tbar_max))
+    return trajectory
 
 
 def _along(model, waypoints, controls, holds, trajectory, Tbar_max) -> dict:
