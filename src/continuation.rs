@@ -315,6 +315,7 @@ fn correct(pb: &Problem<'_>, mut x: [f64; 2], t: f64, accept: f64) -> Result<Cor
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::lambda_max;
     use crate::inverse::{solve_controls, Search};
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
@@ -399,6 +400,10 @@ mod tests {
         let br = follow(&chain, &a, &[controls(&chain, &b)], &Options::default(), &tol).unwrap();
         let lam = br.points.iter().map(|p| lambda_max(&model.equilibrium_jacobian(p).unwrap()).unwrap()).fold(f64::NEG_INFINITY, f64::max);
         assert_eq!((checks[0].max_lambda, checks[0].points), (lam, br.points.len()));
+        let c = &checks[0];
+        assert!(c.lag_gain > 0.0 && c.lag_gain.is_finite() && c.transient_gain > 0.0 && c.transient_gain.is_finite());
+        let slowest = br.points.iter().map(|p| eigenvalues(&model.equilibrium_jacobian(p).unwrap()).unwrap().iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min)).fold(f64::INFINITY, f64::min);
+        assert_eq!(c.slowest, slowest);
         assert_eq!(checks[1].outcome, Outcome::LeftCube);
     }
 

@@ -38,15 +38,15 @@ def test_planned_execution_ends_in_the_planned_shape(first_mode_plan, model, cha
     hold = held(sim, p.trajectory)
     assert sim.distance[0] < 1e-9                      # starts in its steady shape
     assert set(sim.crossings[hold]) == {goal.crossings} and set(sim.lobes[hold]) == {goal.lobes}
-    assert sim.distance[hold].max() < 5e-3             # m; measured 2.9 mm
-    assert sim.distance.max() < 10e-3                  # m, all along; measured 4.8 mm
+    assert sim.distance[hold].max() < 5e-3             # m; measured 0.71 mm
+    assert sim.distance.max() < 10e-3                  # m, all along; measured 3.3 mm
 
 
 @pytest.mark.parametrize("lag", [2e-3, 1e-3])
 def test_the_chain_lags_the_plan_as_predicted(model, lag):
     """Moving at ds/dt, the chain trails its branch by lag_gain ds/dt: timed for a lag of
-    1 or 2 mm, it trails by that in the middle of the leg (measured 0.86-1.10 mm and
-    1.76-2.18 mm)."""
+    1 or 2 mm, it trails by that in the middle of the leg (measured 0.90-1.06 mm and
+    1.84-2.10 mm)."""
     robot = rotchain.Manipulator(rates=(10.0, 100.0, 10.0), accelerations=(10.0, 100.0, 10.0))
     trajectory = rotchain.quasi_static_trajectory(model, robot, [(4.184, 1.68, 0.293), (4.98, 2.1, 0.454)], transient=lag)
     sim = rotchain.simulate(model, (4.184, 1.68, 0.293), trajectory, output_dt=0.02)
@@ -76,7 +76,8 @@ def test_rest_straight_to_the_first_mode_fails_at_the_robots_speed(first_mode_pl
 
 def test_first_mode_straight_to_the_second_stays_in_the_first(first_mode_plan, paper_atlas, model, chain):
     """The paper's B -> F, to the most stable second-mode configuration the robot can hold:
-    the chain stays in its first mode (one lobe), far from F."""
+    the chain stays in its first mode (one lobe), far from F (measured 183 mm). Its
+    quasi-static branch, stable all along, is pulled taut instead (Tbar runs off)."""
     robot = rotchain.Manipulator.paper()
     second = np.argwhere(paper_atlas.stable & paper_atlas.feasible(robot) & (paper_atlas.lobes == 2))
     f = paper_atlas.point(tuple(second[np.argmin(paper_atlas.lambda_max[tuple(second.T)])]))
@@ -86,3 +87,5 @@ def test_first_mode_straight_to_the_second_stays_in_the_first(first_mode_plan, p
     hold = held(sim, trajectory)
     assert chain.configuration(*f).lobes == 2 and set(sim.lobes[hold]) == {1}
     assert distance_from(model, sim, f, hold).min() > 0.1
+    check = check_edges(model, [b], [chain.configuration(*f).controls], Tbar_max=42.0)
+    assert check["outcome"] == ["left the cube"] and check["max_lambda"][0] < 0 and check["end"][0][1] > 41.9
