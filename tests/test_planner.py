@@ -100,7 +100,7 @@ def test_bad_starts_and_goals(atlas):
     with pytest.raises(ValueError, match="dc"):
         plan(atlas, "rest", Mode(crossings=1), robot, dc=(0.5, 0.1))
     for kwargs, name in [({"nodes": 1}, "nodes"), ({"neighbours": 0}, "neighbours"), ({"max_rounds": 0}, "max_rounds"),
-                         ({"hold": -1.0}, "hold"), ({"max_lambda": np.nan}, "max_lambda")]:
+                         ({"hold": -1.0}, "hold"), ({"max_lambda": np.nan}, "max_lambda"), ({"transient": 0.0}, "transient")]:
         with pytest.raises(ValueError, match=name):
             plan(atlas, "rest", Mode(crossings=1), robot, **kwargs)
 
@@ -127,3 +127,11 @@ def test_segment_time_is_toppras():
     assert robot.segment_time(a, b, 0.05) == pytest.approx(1 / 0.05 + 0.05 / (0.5 / 7), rel=1e-12)  # coasts at ds/dt = 0.05
     with pytest.raises(ValueError, match="path_limits"):
         robot.time_parameterise([a, b], path_limits=[(0.0, 1.0)])
+
+
+def test_quasi_static_trajectory_rejects_bad_input(chain):
+    model, robot = rotchain.LumpedModel(chain, links=6), rotchain.Manipulator()
+    with pytest.raises(ValueError, match="transient"):
+        rotchain.quasi_static_trajectory(model, robot, [(3.0, 2.0, 0.3), (3.5, 2.2, 0.45)], transient=-1.0)
+    with pytest.raises(ValueError, match="Tbar"):
+        rotchain.quasi_static_trajectory(model, robot, [(3.0, -2.0, 0.3), (3.5, 2.2, 0.45)])

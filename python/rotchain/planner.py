@@ -140,7 +140,8 @@ def _resolve(atlas, chain, spec, usable, what):
         if not usable.any():
             raise ValueError(f"{what}: no stable feasible configuration in the atlas")
         # The chain nearly at rest: the slowest rotation the robot can hold stably, and at
-        # it the configuration of smallest amplitude (largest distance from the axis).
+        # it the configuration of smallest amplitude (the shape's largest distance from the
+        # axis).
         slowest = int(np.flatnonzero(usable.any(axis=(1, 2)))[0])
         candidates = np.argwhere(usable[slowest])
         amplitude = [np.abs(chain.configuration(atlas.Lbar[slowest], atlas.Tbar[j], atlas.c[k], n_points=101).rho).max() for j, k in candidates]
@@ -173,16 +174,18 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     """Plans a manipulation from ``start`` to ``goal`` over ``atlas`` for ``robot`` (a
     :class:`~rotchain.Manipulator`).
 
-    ``start`` and each goal are ``(Lbar, Tbar, c)``, a :class:`Mode` (the most stable
-    feasible configurations of that mode are the candidates) or ``"rest"`` (the slowest
-    rotation the robot can hold stably, at its smallest amplitude); ``goal`` may be a list,
-    reached in order. ``model`` (default: the atlas's own) gives ``lambda_max`` along the
-    edges, which must stay at or below ``max_lambda`` (1/s). Consecutive waypoints differ
-    in ``c`` by ``dc[0]`` to ``dc[1]``. ``cost`` is ``"time"`` (the robot's execution time
-    of each segment) or ``"length"`` (control-space length, in chain lengths and relative
-    speed). At most ``nodes`` stable feasible configurations (random, ``seed``) are joined
-    to ``neighbours`` candidates each. Goals are held ``hold`` seconds. The edge checks run
-    on ``threads`` threads (default: all cores).
+    ``start`` and each goal are ``(Lbar, Tbar, c)``, a :class:`Mode` (the most stable 5%,
+    at least 20, of the feasible configurations of that mode are the candidates) or
+    ``"rest"`` (the slowest rotation the robot can hold stably, at its smallest
+    amplitude); ``goal`` may be a list, reached in order. ``model`` (default: the atlas's
+    own) gives ``lambda_max`` along the edges, which must stay at or below ``max_lambda``
+    (1/s). Consecutive waypoints differ in ``c`` by ``dc[0]`` to ``dc[1]``. ``cost`` is
+    ``"time"`` (the time the robot takes to execute a leg quasi-statically) or
+    ``"length"`` (control-space length, in chain lengths and relative speed). At most
+    ``nodes`` stable feasible configurations (random, ``seed``) are joined to
+    ``neighbours`` candidates each. Goals are held ``hold`` seconds. The search checks
+    edges lazily for at most ``max_rounds`` rounds, on ``threads`` threads (default: all
+    cores).
 
     Each leg is executed slowly enough to be quasi-static: the chain's lag behind the
     branch while it moves, and the free oscillation each change of the path's
