@@ -8,7 +8,7 @@
 use crate::chain::{Chain, Controls};
 use crate::continuation::{check_edges, follow, Options, Outcome};
 use crate::dynamics::{eigenvalues, lambda_max, Air, Linearisation, LumpedModel};
-use crate::sweep::{sweep, Record};
+use crate::sweep::{converged_sweep, sweep, Converged, Convergence, Record};
 use crate::error::{Error, Result};
 use crate::inverse::{solve_controls, Search};
 use crate::lumped::equilibrium;
@@ -471,18 +471,51 @@ impl PyLumpedModel {
         let model = self.inner;
         let out: Vec<Record> = over_points(py, [&lbar, &tbar, &c], rtol, atol, threads, |l, t, cc, tol| sweep(&model, l, t, cc, tol))?;
         let d = PyDict::new(py);
-        float_column(&d, &out, "lambda_max", |q| q.lambda_max)?;
-        int_column(&d, &out, "crossings", |q| q.crossings)?;
-        int_column(&d, &out, "lobes", |q| q.lobes)?;
-        float_column(&d, &out, "r", |q| q.r)?;
-        float_column(&d, &out, "h", |q| q.h)?;
-        float_column(&d, &out, "r_discrete", |q| q.r_discrete)?;
-        float_column(&d, &out, "h_discrete", |q| q.h_discrete)?;
-        float_column(&d, &out, "omega", |q| q.omega)?;
-        float_column(&d, &out, "T", |q| q.t)?;
-        float_column(&d, &out, "max_tension", |q| q.max_tension)?;
+        record_columns(&d, &out, |q| q)?;
         Ok(d)
     }
+
+    /// [`PyLumpedModel::sweep`] with links doubled per point until the record converges;
+    /// also `links` and `converged` per point.
+    #[pyo3(signature = (lbar, tbar, c, rtol, atol, max_links, lambda_rtol, lambda_atol, stable_below, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn converged_sweep<'py>(
+        &self,
+        py: Python<'py>,
+        lbar: PyReadonlyArray1<'py, f64>,
+        tbar: PyReadonlyArray1<'py, f64>,
+        c: PyReadonlyArray1<'py, f64>,
+        rtol: f64,
+        atol: f64,
+        max_links: usize,
+        lambda_rtol: f64,
+        lambda_atol: f64,
+        stable_below: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let model = self.inner;
+        let convergence = Convergence { max_links, lambda_rtol, lambda_atol, stable_below };
+        let out: Vec<Converged> = over_points(py, [&lbar, &tbar, &c], rtol, atol, threads, |l, t, cc, tol| converged_sweep(&model, l, t, cc, tol, &convergence))?;
+        let d = PyDict::new(py);
+        record_columns(&d, &out, |q| &q.record)?;
+        int_column(&d, &out, "links", |q| q.links as u32)?;
+        d.set_item("converged", out.iter().map(|q| q.converged).collect::<Vec<bool>>().into_pyarray(py))?;
+        Ok(d)
+    }
+}
+
+/// The atlas's columns of records (MODEL.md section 4), one array each.
+fn record_columns<T>(d: &Bound<'_, PyDict>, rows: &[T], get: impl Fn(&T) -> &Record) -> PyResult<()> {
+    float_column(d, rows, "lambda_max", |q| get(q).lambda_max)?;
+    int_column(d, rows, "crossings", |q| get(q).crossings)?;
+    int_column(d, rows, "lobes", |q| get(q).lobes)?;
+    float_column(d, rows, "r", |q| get(q).r)?;
+    float_column(d, rows, "h", |q| get(q).h)?;
+    float_column(d, rows, "r_discrete", |q| get(q).r_discrete)?;
+    float_column(d, rows, "h_discrete", |q| get(q).h_discrete)?;
+    float_column(d, rows, "omega", |q| get(q).omega)?;
+    float_column(d, rows, "T", |q| get(q).t)?;
+    float_column(d, rows, "max_tension", |q| get(q).max_tension)
 }
 
 #[pymodule]

@@ -215,3 +215,31 @@ def test_ctrl_c_stops_a_long_sweep_within_a_second(tmp_path):
     waited = time.perf_counter() - sent
     assert proc.returncode == 3 and "interrupted" in out
     assert waited < 1.0, f"took {waited:.2f} s to stop"
+
+
+def test_a_converged_atlas_chooses_the_links_per_point(chain, tmp_path):
+    model = rotchain.LumpedModel(chain, links=10)
+    grid = np.array([3.0, 12.0]), np.array([0.42, 2.0]), np.array([0.15, 0.3])
+    atlas = rotchain.sweep(model, *grid, converge=True, max_links=80, progress=False)
+    assert atlas.links.dtype.kind == "i" and atlas.converged.dtype == bool
+    assert set(np.unique(atlas.links)) <= {20, 40, 80} and atlas.links.max() > 20
+    # Each point's record is the sweep's at its own links, and the last doubling agreed.
+    for idx in np.ndindex(atlas.shape):
+        p = atlas.point(idx)
+        n = int(atlas.links[idx])
+        fine, coarse = (model.with_links(k).lambda_max(*p) for k in (n, n // 2))
+        assert atlas.lambda_max[idx] == fine
+        same = (fine <= rotchain.atlas.STABILITY_TOLERANCE) == (coarse <= rotchain.atlas.STABILITY_TOLERANCE)
+        agreed = same and abs(fine - coarse) <= max(1e-3, 0.05 * abs(fine))
+        assert atlas.converged[idx] == agreed and (agreed or n == 80)
+    assert "links doubled per point from 10 up to 80" in atlas.summary() and "converged at" in atlas.summary()
+    for suffix in (".h5", ".npz"):
+        atlas.save(tmp_path / f"a{suffix}")
+        back = rotchain.Atlas.load(tmp_path / f"a{suffix}")
+        assert np.array_equal(back.links, atlas.links) and np.array_equal(back.converged, atlas.converged)
+    with pytest.raises(ValueError, match="max_links"):
+        rotchain.sweep(model, *grid, converge=True, max_links=5, progress=False)
+    with pytest.raises(ValueError, match="checks every point itself"):
+        rotchain.sweep(model, *grid, converge=True, convergence=10, progress=False)
+    with pytest.raises(ValueError, match="lambda_rtol"):
+        rotchain.sweep(model, *grid, converge=True, lambda_rtol=0.0, progress=False)

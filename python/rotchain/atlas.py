@@ -18,6 +18,12 @@ VARIABLES = {
     "max_tension": ("N", "largest tension along the continuous shape"),
 }
 
+#: The variables of an atlas whose links were chosen per point (``sweep(converge=True)``).
+CONVERGED_VARIABLES = {
+    "links": ("1", "links of the lumped model the point was computed with"),
+    "converged": ("1", "whether the last doubling of the links kept the verdict and lambda_max"),
+}
+
 #: The grid's axes, in the order of the arrays' dimensions.
 AXES = {
     "Lbar": "L omega^2 / g, dimensionless rotation speed",
@@ -31,13 +37,19 @@ AXES = {
 STABILITY_TOLERANCE = 1e-6
 
 
+def described(name: str) -> tuple[str, str]:
+    """Units and description of an atlas variable."""
+    return VARIABLES[name] if name in VARIABLES else CONVERGED_VARIABLES[name]
+
+
 class Atlas:
     """Stability and kinematics of the chain on a grid over the cube ``(Lbar, Tbar, c)``.
 
     Made by :func:`rotchain.sweep`, read by :meth:`load`. Each variable of
     :data:`VARIABLES` is an attribute, an array of shape ``(len(Lbar), len(Tbar), len(c))``;
-    ``metadata`` says how it was made (chain, air, links, stiffness, tolerances, rotchain
-    version, date, the convergence check).
+    so are ``links`` and ``converged`` (:data:`CONVERGED_VARIABLES`) when the links were
+    chosen per point, and None otherwise. ``metadata`` says how it was made (chain, air,
+    links, stiffness, tolerances, rotchain version, date, the convergence check).
     """
 
     def __init__(self, Lbar, Tbar, c, data: dict, metadata: dict):
@@ -46,8 +58,13 @@ class Atlas:
         missing = set(VARIABLES) - set(data)
         if missing:
             raise ValueError(f"atlas data lacks {sorted(missing)}")
-        for name in VARIABLES:
-            arr = np.asarray(data[name])
+        if (set(CONVERGED_VARIABLES) & set(data)) not in (set(), set(CONVERGED_VARIABLES)):
+            raise ValueError(f"atlas data has only some of {sorted(CONVERGED_VARIABLES)}")
+        for name in (*VARIABLES, *CONVERGED_VARIABLES):
+            if name not in data:
+                setattr(self, name, None)
+                continue
+            arr = np.asarray(data[name], dtype=bool) if name == "converged" else np.asarray(data[name])
             if arr.shape != shape:
                 raise ValueError(f"atlas variable {name} has shape {arr.shape}, expected {shape}")
             setattr(self, name, arr)
@@ -61,7 +78,7 @@ class Atlas:
     @property
     def data(self) -> dict[str, np.ndarray]:
         """The variables, by name."""
-        return {name: getattr(self, name) for name in VARIABLES}
+        return {name: getattr(self, name) for name in (*VARIABLES, *CONVERGED_VARIABLES) if getattr(self, name) is not None}
 
     @property
     def stable(self) -> np.ndarray:
@@ -125,10 +142,12 @@ class Atlas:
     def summary(self) -> str:
         """A few lines for a person: grid, model, stable fraction per mode, convergence."""
         m = self.metadata
+        conv = m.get("converge")
+        links = f"{m['links']} links" if not conv else f"links doubled per point from {m['links']} up to {conv['max_links']}"
         lines = [
             f"grid {self.shape[0]} x {self.shape[1]} x {self.shape[2]} = {self.lambda_max.size} configurations: "
             f"Lbar {self.Lbar[0]:g}..{self.Lbar[-1]:g}, Tbar {self.Tbar[0]:g}..{self.Tbar[-1]:g}, c {self.c[0]:g}..{self.c[-1]:g}",
-            f"lumped model: {m['links']} links, stiffness {m['stiffness']:g} N/m, air {m['air'] if m['air'] else 'none'}, "
+            f"lumped model: {links}, stiffness {m['stiffness']:g} N/m, air {m['air'] if m['air'] else 'none'}, "
             f"linearised about the {m.get('equilibrium', 'drag-free')} equilibrium",
         ]
         if "seconds" in m:
@@ -138,6 +157,9 @@ class Atlas:
         for k in np.unique(self.crossings):
             mode = self.crossings == k
             lines.append(f"  crossings {k}: {mode.sum():7d} configurations, {stable[mode].mean():6.1%} stable")
+        if self.links is not None:
+            counts = ", ".join(f"{n}: {np.mean(self.links == n):.1%}" for n in np.unique(self.links))
+            lines.append(f"links per point ({counts}); converged at {self.converged.mean():.1%} of the grid")
         conv = m.get("convergence")
         if conv:
             lines.append(
@@ -153,7 +175,7 @@ class Atlas:
 
         dims = tuple(AXES)
         data_vars = {
-            name: (dims, arr, {"units": VARIABLES[name][0], "long_name": VARIABLES[name][1]}) for name, arr in self.data.items()
+            name: (dims, arr, {"units": described(name)[0], "long_name": described(name)[1]}) for name, arr in self.data.items()
         }
         coords = {axis: (axis, getattr(self, axis), {"units": "1", "long_name": AXES[axis]}) for axis in AXES}
         from .storage import flat_metadata

@@ -90,6 +90,9 @@ def _atlas(args) -> int:
     axes = {name: np.linspace(*(getattr(args, name) or preset[name]), n) for name, n in zip(("Lbar", "Tbar", "c"), grid)}
     links = args.links or preset["links"]
     convergence = preset["convergence"] if args.convergence is None else args.convergence
+    if args.converge:
+        # A converged atlas checks every point itself.
+        convergence = 0
     out = pathlib.Path(args.output)
     if out.suffix.lower() not in (".h5", ".hdf5", ".nc", ".npz"):
         raise ValueError(f"output {args.output!r} must end in .h5, .hdf5, .nc or .npz")
@@ -102,7 +105,8 @@ def _atlas(args) -> int:
         air=None if args.no_air else Air(),
         equilibrium="with_air" if args.air_equilibrium else "drag-free",
     )
-    atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence)
+    atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
+                  converge=args.converge, max_links=args.max_links)
     atlas.save(out)
     print(f"rotchain atlas, preset {args.preset!r}\n{atlas.summary()}\nwritten: {out}")
     if args.figures:
@@ -234,6 +238,8 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--no-air", action="store_true", help="leave out the aerodynamic forces")
     a.add_argument("--air-equilibrium", action="store_true", help="linearise about the exact equilibrium with air (Newton) instead of the drag-free one")
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
+    a.add_argument("--converge", action="store_true", help="double the links per point from --links until the verdict and lambda_max stop changing")
+    a.add_argument("--max-links", type=int, default=80, help="most links --converge tries")
     a.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     a.add_argument("--quiet", action="store_true", help="no progress bar")
     a.add_argument("-o", "--output", required=True, help="atlas file: .h5 (netCDF-4 layout) or .npz")

@@ -15,7 +15,7 @@ import zipfile
 
 import numpy as np
 
-from .atlas import AXES, VARIABLES, Atlas
+from .atlas import AXES, CONVERGED_VARIABLES, VARIABLES, Atlas, described
 
 FORMAT = "rotchain-atlas"
 #: Bumped when the layout changes incompatibly; files of other versions are refused.
@@ -89,10 +89,11 @@ def _write_hdf5(atlas: Atlas, tmp: str, meta: dict) -> None:
             ds.attrs["units"] = "1"
             ds.attrs["long_name"] = description
         for name, arr in atlas.data.items():
-            ds = f.create_dataset(name, data=arr, compression="gzip", shuffle=True)
+            # netCDF has no booleans: flags are stored as 0/1 bytes.
+            ds = f.create_dataset(name, data=arr.astype(np.int8) if arr.dtype == bool else arr, compression="gzip", shuffle=True)
             for dim, axis in enumerate(AXES):
                 ds.dims[dim].attach_scale(f[axis])
-            ds.attrs["units"], ds.attrs["long_name"] = VARIABLES[name]
+            ds.attrs["units"], ds.attrs["long_name"] = described(name)
         for key, value in flat_metadata(meta).items():
             f.attrs[key] = value
 
@@ -126,14 +127,14 @@ def load(path) -> Atlas:
             with h5py.File(path, "r") as f:
                 meta = _check(_unflatten(f.attrs), path)
                 axes = [f[a][()] for a in AXES]
-                data = {name: f[name][()] for name in VARIABLES}
+                data = {name: f[name][()] for name in (*VARIABLES, *CONVERGED_VARIABLES) if name in VARIABLES or name in f}
         else:
             with np.load(path, allow_pickle=False) as z:
                 if "__metadata__" not in z.files:
                     raise ValueError(f"{str(path)!r} is not a rotchain atlas")
                 meta = _check(json.loads(str(z["__metadata__"])), path)
                 axes = [z[a] for a in AXES]
-                data = {name: z[name] for name in VARIABLES}
+                data = {name: z[name] for name in (*VARIABLES, *CONVERGED_VARIABLES) if name in VARIABLES or name in z.files}
     except (OSError, KeyError, EOFError, zipfile.BadZipFile) as e:
         # A corrupted or truncated file: h5py raises OSError, numpy BadZipFile or EOFError,
         # and a file missing a variable KeyError.

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from . import __version__
-from .atlas import STABILITY_TOLERANCE, VARIABLES, Atlas
+from .atlas import STABILITY_TOLERANCE, Atlas
 from .chain import _count
 from .stability import LumpedModel
 
@@ -31,22 +31,20 @@ def _axis(name: str, values, lo: float, hi: float) -> np.ndarray:
     return a
 
 
-def _run(model: LumpedModel, points, threads, rtol, atol, bar) -> dict[str, np.ndarray]:
-    """Records of the flat points, computed in chunks of about CHUNK_SECONDS."""
+def _run(compute, points, bar) -> dict[str, np.ndarray]:
+    """``compute`` (a Rust sweep of flat point arrays, returning a dict of arrays) over the
+    flat points, in chunks of about CHUNK_SECONDS."""
     n = points[0].size
-    out = {name: np.empty(n, dtype=np.int64 if name in ("crossings", "lobes") else np.float64) for name in VARIABLES}
-    done, chunk = 0, 16
+    parts, done, chunk = [], 0, 16
     while done < n:
         stop = min(n, done + chunk)
         t0 = time.perf_counter()
-        part = model._core.sweep(*(p[done:stop] for p in points), rtol, atol, threads)
+        parts.append(compute(*(p[done:stop] for p in points)))
         elapsed = time.perf_counter() - t0
-        for name in VARIABLES:
-            out[name][done:stop] = part[name]
         bar.update(stop - done)
         done = stop
         chunk = int(np.clip(chunk * CHUNK_SECONDS / max(elapsed, 1e-6), 16, 1 << 20))
-    return out
+    return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
 
 
 def sweep(
@@ -58,6 +56,10 @@ def sweep(
     progress=True,
     convergence=0,
     seed=0,
+    converge=False,
+    max_links=80,
+    lambda_rtol=0.05,
+    lambda_atol=1e-3,
     rtol=1e-10,
     atol=1e-12,
 ) -> Atlas:
@@ -74,6 +76,12 @@ def sweep(
     ``convergence`` > 0 recomputes that many random grid points (``seed``) with twice the
     links and records, in ``atlas.metadata["convergence"]``, the fraction whose
     stable/unstable verdict changes and the median change of ``lambda_max``.
+
+    ``converge=True`` chooses the links per point instead: from ``model.links`` it doubles
+    them until a doubling keeps the verdict and changes ``lambda_max`` by at most
+    ``max(lambda_atol, lambda_rtol |lambda_max|)`` (1/s), or ``max_links`` is reached;
+    the atlas then has ``links`` and ``converged`` per point, and its record is the one
+    with the most links computed.
 
     >>> from rotchain import Chain, LumpedModel
     >>> atlas = sweep(LumpedModel(Chain()), [2.0, 20.0], [0.5, 5.0], [0.2, 0.6], progress=False)
@@ -92,19 +100,33 @@ def sweep(
     if threads is not None:
         threads = _count("threads", threads, 1)
     convergence = _count("convergence", convergence, 0)
+    if converge:
+        if convergence:
+            raise ValueError(f"convergence = {convergence}: a converged atlas (converge=True) checks every point itself")
+        max_links = _count("max_links", max_links, model.links)
+        for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
+
+        def compute(L, T, C):
+            return model._core.converged_sweep(L, T, C, rtol, atol, max_links, float(lambda_rtol), float(lambda_atol), STABILITY_TOLERANCE, threads)
+    else:
+
+        def compute(L, T, C):
+            return model._core.sweep(L, T, C, rtol, atol, threads)
     shape = tuple(a.size for a in axes)
     points = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
     n = points[0].size
     started = time.perf_counter()
     with tqdm(total=n + convergence, unit="config", disable=not progress, desc="sweep", smoothing=0.1) as bar:
-        flat = _run(model, points, threads, rtol, atol, bar)
+        flat = _run(compute, points, bar)
         check = None
         if convergence:
             rng = np.random.default_rng(seed)
             pick = np.sort(rng.choice(n, size=min(convergence, n), replace=False))
             finer = model.with_links(2 * model.links)
             bar.set_description(f"check with {finer.links} links")
-            fine = _run(finer, [p[pick] for p in points], threads, rtol, atol, bar)["lambda_max"]
+            fine = _run(lambda L, T, C: finer._core.sweep(L, T, C, rtol, atol, threads), [p[pick] for p in points], bar)["lambda_max"]
             coarse = flat["lambda_max"][pick]
             changed = (coarse <= STABILITY_TOLERANCE) != (fine <= STABILITY_TOLERANCE)
             check = {
@@ -130,6 +152,7 @@ def sweep(
         "seconds": seconds,
         "threads": threads or os.cpu_count(),
         "convergence": check,
+        "converge": {"max_links": max_links, "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol)} if converge else None,
     }
     data = {name: arr.reshape(shape) for name, arr in flat.items()}
     return Atlas(*axes, data, metadata)
