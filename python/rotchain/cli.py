@@ -105,8 +105,20 @@ def _atlas(args) -> int:
         air=None if args.no_air else Air(),
         equilibrium="with_air" if args.air_equilibrium else "drag-free",
     )
-    atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
-                  converge=args.converge, max_links=args.max_links)
+    client = None
+    if args.scheduler:
+        if not args.store:
+            raise ValueError("--scheduler needs --store DIR, a directory every worker can write")
+        from dask.distributed import Client
+
+        client = Client(args.scheduler)
+        convergence = 0
+    try:
+        atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
+                      converge=args.converge, max_links=args.max_links, client=client, store=args.store)
+    finally:
+        if client is not None:
+            client.close()
     atlas.save(out)
     print(f"rotchain atlas, preset {args.preset!r}\n{atlas.summary()}\nwritten: {out}")
     if args.figures:
@@ -240,6 +252,8 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
     a.add_argument("--converge", action="store_true", help="double the links per point from --links until the verdict and lambda_max stop changing")
     a.add_argument("--max-links", type=int, default=80, help="most links --converge tries")
+    a.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) whose workers compute the atlas in chunks")
+    a.add_argument("--store", metavar="DIR", help="with --scheduler: the chunk files, on a file system every worker shares; a rerun skips the chunks there")
     a.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     a.add_argument("--quiet", action="store_true", help="no progress bar")
     a.add_argument("-o", "--output", required=True, help="atlas file: .h5 (netCDF-4 layout) or .npz")

@@ -47,6 +47,27 @@ def _run(compute, points, bar) -> dict[str, np.ndarray]:
     return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
 
 
+def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, lambda_rtol, lambda_atol) -> dict:
+    """How an atlas was made."""
+    chain, air = model.chain, model.air
+    return {
+        "chain": {"length": chain.length, "density": chain.density, "diameter": chain.diameter, "g": chain.g, "fixed_end": chain.fixed_end},
+        "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
+        "links": model.links,
+        "stiffness": model.stiffness,
+        "equilibrium": model.equilibrium_kind,
+        "rtol": float(rtol),
+        "atol": float(atol),
+        "stability_tolerance": STABILITY_TOLERANCE,
+        "rotchain_version": __version__,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "seconds": seconds,
+        "threads": threads or os.cpu_count(),
+        "convergence": check,
+        "converge": {"max_links": max_links, "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol)} if converge else None,
+    }
+
+
 def sweep(
     model: LumpedModel,
     Lbar,
@@ -60,6 +81,9 @@ def sweep(
     max_links=80,
     lambda_rtol=0.05,
     lambda_atol=1e-3,
+    client=None,
+    store=None,
+    chunk=20000,
     rtol=1e-10,
     atol=1e-12,
 ) -> Atlas:
@@ -83,6 +107,11 @@ def sweep(
     the atlas then has ``links`` and ``converged`` per point, and its record is the one
     with the most links computed.
 
+    With a ``dask.distributed.Client`` as ``client``, the cluster computes the atlas in
+    chunks of ``chunk`` points written to the directory ``store``, and a rerun skips the
+    chunks already there (:func:`rotchain.distributed.distributed_sweep`); the atlas is
+    the same as this machine's.
+
     >>> from rotchain import Chain, LumpedModel
     >>> atlas = sweep(LumpedModel(Chain()), [2.0, 20.0], [0.5, 5.0], [0.2, 0.6], progress=False)
     >>> atlas.shape, atlas.lambda_max.dtype
@@ -90,6 +119,15 @@ def sweep(
     """
     from tqdm.auto import tqdm
 
+    if client is not None:
+        from .distributed import distributed_sweep
+
+        if store is None:
+            raise ValueError("a distributed sweep (client=...) needs store=, a directory every worker can write")
+        if convergence:
+            raise ValueError(f"convergence = {convergence}: the check is not distributed; use converge=True for a converged atlas")
+        return distributed_sweep(client, model, Lbar, Tbar, c, store, chunk=chunk, progress=progress, converge=converge, max_links=max_links,
+                                 lambda_rtol=lambda_rtol, lambda_atol=lambda_atol, threads=threads, rtol=rtol, atol=atol)
     top = model.chain.fixed_end == "top"
     axes = [_axis("Lbar", Lbar, 0.0, np.inf), _axis("Tbar", Tbar, 0.0, np.inf), _axis("c", c, 0.0, 1.0)]
     if top and axes[1][0] <= axes[0][-1]:
@@ -136,23 +174,6 @@ def sweep(
                 "verdict_changed": float(changed.mean()),
                 "median_change": float(np.median(np.abs(fine - coarse))),
             }
-    seconds = time.perf_counter() - started
-    chain, air = model.chain, model.air
-    metadata = {
-        "chain": {"length": chain.length, "density": chain.density, "diameter": chain.diameter, "g": chain.g, "fixed_end": chain.fixed_end},
-        "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
-        "links": model.links,
-        "stiffness": model.stiffness,
-        "equilibrium": model.equilibrium_kind,
-        "rtol": float(rtol),
-        "atol": float(atol),
-        "stability_tolerance": STABILITY_TOLERANCE,
-        "rotchain_version": __version__,
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "seconds": seconds,
-        "threads": threads or os.cpu_count(),
-        "convergence": check,
-        "converge": {"max_links": max_links, "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol)} if converge else None,
-    }
+    metadata = _metadata(model, rtol, atol, time.perf_counter() - started, threads, check, converge, max_links, lambda_rtol, lambda_atol)
     data = {name: arr.reshape(shape) for name, arr in flat.items()}
     return Atlas(*axes, data, metadata)

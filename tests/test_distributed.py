@@ -1,0 +1,85 @@
+"""Atlases on a Dask cluster: the same atlas as one machine's, reruns that skip finished
+chunks, and a worker killed mid-run without loss."""
+
+import os
+import threading
+import time
+
+import numpy as np
+import pytest
+from dask.distributed import Client, LocalCluster
+
+import rotchain
+
+GRID = np.linspace(1, 40, 12), np.linspace(0.42, 21, 10), np.linspace(0.01, 0.999, 10)
+
+
+@pytest.fixture(scope="module")
+def client():
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def model(chain):
+    return rotchain.LumpedModel(chain, links=10)
+
+
+@pytest.fixture(scope="module")
+def local(model):
+    return rotchain.sweep(model, *GRID, progress=False)
+
+
+def same(a, b):
+    return a.data.keys() == b.data.keys() and all(np.array_equal(a.data[k], b.data[k]) for k in a.data)
+
+
+def test_the_cluster_makes_this_machines_atlas_and_reruns_skip_finished_chunks(client, model, local, tmp_path):
+    store = tmp_path / "store"
+    atlas = rotchain.sweep(model, *GRID, client=client, store=store, chunk=100, progress=False)
+    assert same(atlas, local) and atlas.metadata["distributed"] == {"chunks": 12, "computed": 12, "workers": 2}
+    files = sorted(store.glob("chunk-*.npz"))
+    stamps = {p.name: p.stat().st_mtime_ns for p in files}
+    for p in files[3:5]:
+        p.unlink()                                       # as if the run had crashed before them
+    again = rotchain.sweep(model, *GRID, client=client, store=store, chunk=100, progress=False)
+    assert same(again, local) and again.metadata["distributed"]["computed"] == 2
+    assert all((store / name).stat().st_mtime_ns == t for name, t in stamps.items() if name not in {p.name for p in files[3:5]})
+    with pytest.raises(ValueError, match="another grid or model"):
+        rotchain.sweep(model, GRID[0][:5], *GRID[1:], client=client, store=store, chunk=100, progress=False)
+    with pytest.raises(ValueError, match="store="):
+        rotchain.sweep(model, *GRID, client=client, progress=False)
+
+
+def test_a_worker_killed_mid_run_loses_nothing(client, chain, tmp_path):
+    model = rotchain.LumpedModel(chain, links=20)           # about 50 ms a chunk
+    local = rotchain.sweep(model, *GRID, progress=False)
+    store = tmp_path / "store"
+    result = {}
+    run = threading.Thread(target=lambda: result.update(atlas=rotchain.sweep(model, *GRID, client=client, store=store, chunk=20, progress=False)))
+    run.start()
+    while len(list(store.glob("chunk-*.npz"))) < 3:
+        time.sleep(0.005)
+    victim = sorted(client.scheduler_info()["workers"])[0]
+    try:
+        client.run(os._exit, 1, workers=[victim])       # the worker process dies at once
+    except Exception:  # noqa: BLE001 - the call cannot return from a dead worker
+        pass
+    done_at_kill = len(list(store.glob("chunk-*.npz")))
+    run.join(timeout=120)
+    assert not run.is_alive() and done_at_kill < 60 and victim not in client.scheduler_info()["workers"]
+    assert same(result["atlas"], local)
+    assert len(list(store.glob("chunk-*.npz"))) == 60 and not list(store.glob(".*.part"))
+
+
+def test_the_atlas_command_on_a_scheduler(client, tmp_path, capsys):
+    from rotchain.cli import main
+
+    out = tmp_path / "atlas.h5"
+    args = ["atlas", "--grid", "3", "3", "3", "--links", "10", "--quiet", "-o", str(out)]
+    assert main([*args, "--scheduler", client.scheduler.address, "--store", str(tmp_path / "chunks")]) == 0
+    assert "written" in capsys.readouterr().out
+    assert main([*args[:-2], "-o", str(tmp_path / "here.h5")]) == 0
+    assert same(rotchain.Atlas.load(out), rotchain.Atlas.load(tmp_path / "here.h5"))
+    assert main([*args, "--scheduler", client.scheduler.address]) == 2
+    assert "--store" in capsys.readouterr().err
