@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-import rotchain
 from rotchain import Manipulator, end_effector
 
 

@@ -47,6 +47,17 @@ def _run(compute, points, bar) -> dict[str, np.ndarray]:
     return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
 
 
+def records(model: LumpedModel, L, T, C, options: dict) -> dict[str, np.ndarray]:
+    """The Rust sweep of the flat points ``L, T, C`` (contiguous arrays), with the links of
+    ``model`` or, with ``options["converge"]``, links chosen per point; ``options`` are
+    :func:`sweep`'s (``rtol``, ``atol``, ``threads``, ``max_links``, ``lambda_rtol``,
+    ``lambda_atol``)."""
+    o = options
+    if o["converge"]:
+        return model._core.converged_sweep(L, T, C, o["rtol"], o["atol"], o["max_links"], o["lambda_rtol"], o["lambda_atol"], STABILITY_TOLERANCE, o["threads"])
+    return model._core.sweep(L, T, C, o["rtol"], o["atol"], o["threads"])
+
+
 def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, lambda_rtol, lambda_atol) -> dict:
     """How an atlas was made."""
     chain, air = model.chain, model.air
@@ -109,7 +120,7 @@ def sweep(
 
     With a ``dask.distributed.Client`` as ``client``, the cluster computes the atlas in
     chunks of ``chunk`` points written to the directory ``store``, and a rerun skips the
-    chunks already there (:func:`rotchain.distributed.distributed_sweep`); the atlas is
+    chunks already there (:mod:`rotchain.distributed`); the atlas is
     the same as this machine's.
 
     >>> from rotchain import Chain, LumpedModel
@@ -119,15 +130,6 @@ def sweep(
     """
     from tqdm.auto import tqdm
 
-    if client is not None:
-        from .distributed import distributed_sweep
-
-        if store is None:
-            raise ValueError("a distributed sweep (client=...) needs store=, a directory every worker can write")
-        if convergence:
-            raise ValueError(f"convergence = {convergence}: the check is not distributed; use converge=True for a converged atlas")
-        return distributed_sweep(client, model, Lbar, Tbar, c, store, chunk=chunk, progress=progress, converge=converge, max_links=max_links,
-                                 lambda_rtol=lambda_rtol, lambda_atol=lambda_atol, threads=threads, rtol=rtol, atol=atol)
     top = model.chain.fixed_end == "top"
     axes = [_axis("Lbar", Lbar, 0.0, np.inf), _axis("Tbar", Tbar, 0.0, np.inf), _axis("c", c, 0.0, 1.0)]
     if top and axes[1][0] <= axes[0][-1]:
@@ -145,35 +147,41 @@ def sweep(
         for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
-
-        def compute(L, T, C):
-            return model._core.converged_sweep(L, T, C, rtol, atol, max_links, float(lambda_rtol), float(lambda_atol), STABILITY_TOLERANCE, threads)
-    else:
-
-        def compute(L, T, C):
-            return model._core.sweep(L, T, C, rtol, atol, threads)
+    options = {"converge": bool(converge), "max_links": int(max_links), "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol),
+               "rtol": float(rtol), "atol": float(atol), "threads": threads}
     shape = tuple(a.size for a in axes)
-    points = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
-    n = points[0].size
     started = time.perf_counter()
-    with tqdm(total=n + convergence, unit="config", disable=not progress, desc="sweep", smoothing=0.1) as bar:
-        flat = _run(compute, points, bar)
-        check = None
+    check, distributed = None, None
+    if client is not None:
+        from .distributed import run_chunks
+
+        if store is None:
+            raise ValueError("a distributed sweep (client=...) needs store=, a directory every worker can write")
         if convergence:
-            rng = np.random.default_rng(seed)
-            pick = np.sort(rng.choice(n, size=min(convergence, n), replace=False))
-            finer = model.with_links(2 * model.links)
-            bar.set_description(f"check with {finer.links} links")
-            fine = _run(lambda L, T, C: finer._core.sweep(L, T, C, rtol, atol, threads), [p[pick] for p in points], bar)["lambda_max"]
-            coarse = flat["lambda_max"][pick]
-            changed = (coarse <= STABILITY_TOLERANCE) != (fine <= STABILITY_TOLERANCE)
-            check = {
-                "links": finer.links,
-                "sample": int(pick.size),
-                "seed": int(seed),
-                "verdict_changed": float(changed.mean()),
-                "median_change": float(np.median(np.abs(fine - coarse))),
-            }
+            raise ValueError(f"convergence = {convergence}: the check is not distributed; use converge=True for a converged atlas")
+        flat, distributed = run_chunks(client, model, axes, options, store, _count("chunk", chunk, 1), progress)
+    else:
+        points = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
+        n = points[0].size
+        with tqdm(total=n + convergence, unit="config", disable=not progress, desc="sweep", smoothing=0.1) as bar:
+            flat = _run(lambda L, T, C: records(model, L, T, C, options), points, bar)
+            if convergence:
+                rng = np.random.default_rng(seed)
+                pick = np.sort(rng.choice(n, size=min(convergence, n), replace=False))
+                finer = model.with_links(2 * model.links)
+                bar.set_description(f"check with {finer.links} links")
+                fine = _run(lambda L, T, C: records(finer, L, T, C, {**options, "converge": False}), [p[pick] for p in points], bar)["lambda_max"]
+                coarse = flat["lambda_max"][pick]
+                changed = (coarse <= STABILITY_TOLERANCE) != (fine <= STABILITY_TOLERANCE)
+                check = {
+                    "links": finer.links,
+                    "sample": int(pick.size),
+                    "seed": int(seed),
+                    "verdict_changed": float(changed.mean()),
+                    "median_change": float(np.median(np.abs(fine - coarse))),
+                }
     metadata = _metadata(model, rtol, atol, time.perf_counter() - started, threads, check, converge, max_links, lambda_rtol, lambda_atol)
+    if distributed:
+        metadata["distributed"] = distributed
     data = {name: arr.reshape(shape) for name, arr in flat.items()}
     return Atlas(*axes, data, metadata)
