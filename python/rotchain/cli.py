@@ -199,11 +199,15 @@ def _simulate(args) -> int:
         model = model.with_links(args.links)
     sim = simulate(model, p.waypoints[0], p.trajectory, output_dt=args.output_dt)
     out = pathlib.Path(args.output)
+    # Plans written before the planned configuration was stored give no distance.
+    planned = sim.distance is not None
+    extra = {"distance": sim.distance} if planned else {}
     np.savez_compressed(out, t=sim.t, positions=sim.positions, rotating=sim.rotating, crossings=sim.crossings,
-                        lobes=sim.lobes, energy=sim.energy, max_stretch=sim.max_stretch, distance=sim.distance)
+                        lobes=sim.lobes, energy=sim.energy, max_stretch=sim.max_stretch, **extra)
     goal_times = p.trajectory["waypoint_times"][p.goals]
     print(f"simulated {sim.t[-1]:.1f} s at {model.links} links (step {sim.dt:.2e} s); largest link stretch {sim.max_stretch.max():.1e}")
-    print(f"largest distance from the plan {1e3 * sim.distance.max():.1f} mm")
+    if planned:
+        print(f"largest distance from the plan {1e3 * sim.distance.max():.1f} mm")
     tr = p.trajectory
     moving = np.abs(tr["r_dot"]) + np.abs(tr["omega_dot"]) + np.abs(tr["h_dot"]) > 0
     for k, tg in zip(p.goals, goal_times):
@@ -214,7 +218,8 @@ def _simulate(args) -> int:
         q = model.chain.configuration(*p.waypoints[k])
         seen = lambda a: "/".join(str(v) for v in np.unique(a[held]))  # noqa: E731
         print(f"goal at t = {tg:.1f} s: planned crossings {q.crossings}, lobes {q.lobes}; held to t = {until:.1f} s, "
-              f"simulated crossings {seen(sim.crossings)}, lobes {seen(sim.lobes)}, distance from the plan up to {1e3 * sim.distance[held].max():.1f} mm")
+              f"simulated crossings {seen(sim.crossings)}, lobes {seen(sim.lobes)}"
+              + (f", distance from the plan up to {1e3 * sim.distance[held].max():.1f} mm" if planned else ""))
     print(f"at the end: crossings {sim.crossings[-1]}, lobes {sim.lobes[-1]}\nwritten: {out}")
     if args.figures:
         paths = [
