@@ -79,7 +79,8 @@ def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):
     assert "simulated" in text and "planned crossings 0, lobes 1; held to" in text and "simulated crossings 0, lobes 1," in text
     run = np.load(tmp_path / "run.npz")
     assert run["positions"].shape[1:] == (11, 3) and run["crossings"].shape == run["t"].shape == run["distance"].shape
-    assert sorted(p.name for p in figs.iterdir()) == ["plan_controls.png", "plan_path.png", "simulation_modes.png", "simulation_shapes.png"]
+    assert sorted(p.name for p in figs.iterdir()) == ["plan_controls.png", "plan_path.png", "simulation.gif", "simulation_modes.png", "simulation_shapes.png"]
+    assert (figs / "simulation.gif").read_bytes()[:6] == b"GIF89a"
 
 
 def test_plan_command_errors(tmp_path, capsys):

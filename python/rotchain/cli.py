@@ -225,6 +225,7 @@ def _simulate(args) -> int:
         paths = [
             plots.simulation_shapes(sim, os.path.join(args.figures, "simulation_shapes.png")),
             plots.simulation_modes(sim, os.path.join(args.figures, "simulation_modes.png"), goal_times),
+            plots.simulation_animation(sim, os.path.join(args.figures, "simulation.gif")),
         ]
         print("figures: " + ", ".join(paths))
     return 0

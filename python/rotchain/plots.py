@@ -229,3 +229,37 @@ def simulation_modes(sim, path, goal_times=()):
     axes[-1, 0].set_xlabel("t (s)")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def simulation_animation(sim, path, frames=150, fps=15):
+    """A GIF of the simulated chain in the rotating frame, ``x`` and ``y`` against ``z``
+    (the plane of a steady shape, and out of it), at ``frames`` times evenly spread over the
+    run."""
+    import numpy as np
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    plt = _pyplot()
+    picks = np.unique(np.linspace(0, sim.t.size - 1, frames).round().astype(int))
+    x = sim.rotating * 1e3
+    fig, axes = plt.subplots(1, 2, figsize=(7, 4.6), sharey=True)
+    reach = max(float(np.abs(x[..., :2]).max()), 1.0)
+    lines = []
+    for ax, name in zip(axes, ("x", "y")):
+        ax.axvline(0, color="0.6", lw=0.8, ls="--")
+        ax.set_xlim(-1.05 * reach, 1.05 * reach)
+        ax.set_ylim(min(0.0, float(x[..., 2].min())) - 5, float(x[..., 2].max()) + 5)
+        ax.set_xlabel(f"{name} (mm)")
+        lines.append(ax.plot([], [], "o-", ms=2.5, lw=1.2)[0])
+    axes[0].set_ylabel("z (mm)")
+    title = fig.suptitle("")
+
+    def draw(f):
+        for line, k in zip(lines, (0, 1)):
+            line.set_data(x[f, :, k], x[f, :, 2])
+        title.set_text(f"t = {sim.t[f]:.1f} s: crossings {sim.crossings[f]}, lobes {sim.lobes[f]}")
+        return (*lines, title)
+
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    FuncAnimation(fig, draw, frames=picks, blit=False).save(path, writer=PillowWriter(fps=fps), dpi=80)
+    plt.close(fig)
+    return path
