@@ -49,6 +49,8 @@ def test_the_cluster_makes_this_machines_atlas_and_reruns_skip_finished_chunks(c
         rotchain.sweep(model, GRID[0][:5], *GRID[1:], client=client, store=store, chunk=100, progress=False)
     with pytest.raises(ValueError, match="store="):
         rotchain.sweep(model, *GRID, client=client, progress=False)
+    with pytest.raises(ValueError, match="chunk"):
+        rotchain.sweep(model, *GRID, client=client, store=tmp_path / "other", chunk=0, progress=False)
 
 
 def test_a_worker_killed_mid_run_loses_nothing(client, chain, tmp_path):

@@ -59,3 +59,11 @@ def test_bad_simulation_parameters(chain, kwargs, name):
     q = chain.configuration(3.0, 2.0, 0.3)
     with pytest.raises(ValueError, match=name):
         rotchain.simulate(model, q, hold(q, 0.5), **kwargs)
+
+
+def test_steady_shape_takes_both_r_and_h(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    with pytest.raises(ValueError, match="both r and h"):
+        model.steady_shape(3.0, 2.0, 0.3, r=0.01)
+    with pytest.raises(ValueError, match="c = 1.5"):
+        model.steady_shape(3.0, 2.0, 1.5)
