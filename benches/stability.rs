@@ -1,10 +1,13 @@
 //! Per-configuration cost of stability: the Jacobian, its eigenvalues, and the whole atlas
-//! record (shape, equilibrium, Jacobian, eigenvalues), for N = 10, 20, 40, 80 links.
+//! record (shape, equilibrium, Jacobian, eigenvalues), for N = 10, 20, 40, 80 links; and
+//! `lambda_max` by the dense eigenvalues against the structured eigensolver
+//! ([`rotchain::spectrum`]) at a stable and an unstable configuration, for N = 10 to 320.
 //! Run with `cargo bench --bench stability`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rotchain::dynamics::{eigenvalues, Air, LumpedModel, State};
+use rotchain::dynamics::{eigenvalues, lambda_max, Air, LumpedModel, State};
 use rotchain::lumped::PAPER_STIFFNESS;
+use rotchain::spectrum::{self, Search};
 use rotchain::sweep::record;
 use rotchain::{Chain, Tolerance};
 use std::hint::black_box;
@@ -24,6 +27,24 @@ fn bench(cr: &mut Criterion) {
         let jac = model.jacobian(eq.omega, &state, &tensions);
         g.bench_with_input(BenchmarkId::new("eigenvalues", n), &n, |b, _| b.iter(|| eigenvalues(black_box(&jac))));
         g.bench_with_input(BenchmarkId::new("record", n), &n, |b, _| b.iter(|| record(&model, black_box(&p), &tol)));
+    }
+    g.finish();
+
+    // A stable bow, whose lambda_max is the least damped of the fast link modes, and an
+    // unstable S, whose unstable eigenvalue is slow.
+    let mut g = cr.benchmark_group("lambda_max");
+    g.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(2));
+    for (kind, (l, t, c)) in [("stable", (3.0, 2.0, 0.3)), ("unstable", (17.0, 0.3, 0.4))] {
+        let p = chain.point(l, t, c).unwrap();
+        for n in [10usize, 20, 40, 80, 160, 320] {
+            let model = LumpedModel::new(chain, n, PAPER_STIFFNESS, Some(Air::default())).unwrap();
+            let blocks = model.blocks_from(&model.equilibrium(&p).unwrap(), &p).unwrap();
+            let dense = blocks.dense();
+            g.bench_with_input(BenchmarkId::new(format!("dense/{kind}"), n), &n, |b, _| b.iter(|| lambda_max(black_box(&dense))));
+            g.bench_with_input(BenchmarkId::new(format!("structured/{kind}"), n), &n, |b, _| {
+                b.iter(|| spectrum::lambda_max(black_box(&blocks), &Search::default()))
+            });
+        }
     }
     g.finish();
 }

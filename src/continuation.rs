@@ -2,11 +2,13 @@
 //! the chain stays in rotational equilibrium and follows the branch of configurations it
 //! is on, until the branch ends in a fold (where the chain would jump) or leaves the cube.
 //!
-//! The control path runs from the start's own controls `(|r|, omega, h)` through the
-//! waypoints, linearly, with parameter `t` (`t = k` at waypoint `k`). Along it,
-//! `Lbar(t) = L omega(t)^2 / g`, and `(Tbar, c)` solves
-//! `G = (rho_bar(Lbar; Tbar, c) - s r(t) omega(t)^2 / g, z_bar(Lbar; Tbar, c) - h(t) omega(t)^2 / g) = 0`,
-//! `s` the side of the axis the top is on at the start. Steps are Euler predictions along
+//! The control path runs from the start's own controls `(r, omega, h)` through the
+//! waypoints, linearly, with parameter `t` (`t = k` at waypoint `k`). The radius `r` is
+//! signed as in MODEL.md (the top's `x` in the plane of the shape), so a path from a
+//! configuration with its top on one side of the axis to one with its top on the other
+//! passes the top through the axis. Along it, `Lbar(t) = L omega(t)^2 / g`, and
+//! `(Tbar, c)` solves
+//! `G = (rho_bar(Lbar; Tbar, c) - r(t) omega(t)^2 / g, z_bar(Lbar; Tbar, c) - h(t) omega(t)^2 / g) = 0`. Steps are Euler predictions along
 //! the tangent `dx/dt = -G_x^-1 G_t` corrected by Newton's method, with adaptive length.
 //! A fold shows as `det G_x` changing sign between accepted points, or as steps that
 //! shrink to nothing while the tangent grows.
@@ -78,7 +80,6 @@ impl Path {
 struct Problem<'a> {
     chain: &'a Chain,
     path: Path,
-    side: f64,
     tol: Tolerance,
     tbar_max: f64,
 }
@@ -102,8 +103,8 @@ impl Problem<'_> {
         let dlbar = 2.0 * self.chain.length * omega * domega / self.chain.g;
         let scale = lbar / self.chain.length;
         let dscale = dlbar / self.chain.length;
-        let g = [s.rho_end - self.side * r * scale, s.z_end - h * scale];
-        let gt = [s.drho_dlbar * dlbar - self.side * (dr * scale + r * dscale), s.dz_dlbar * dlbar - (dh * scale + h * dscale)];
+        let g = [s.rho_end - r * scale, s.z_end - h * scale];
+        let gt = [s.drho_dlbar * dlbar - (dr * scale + r * dscale), s.dz_dlbar * dlbar - (dh * scale + h * dscale)];
         Ok(Some((g, s, gt)))
     }
 
@@ -130,16 +131,13 @@ fn solve(s: &Sensitivity, v: [f64; 2]) -> [f64; 2] {
 }
 
 /// Follows the branch through `start` along the control path from the start's controls
-/// through `waypoints` (each `(|r|, omega, h)` in m, rad/s, m).
+/// through `waypoints` (each `(r, omega, h)` in m, rad/s, m; `r` signed).
 pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Options, tol: &Tolerance) -> Result<Branch> {
     if waypoints.is_empty() {
         return Err(Error::InvalidParameter { name: "waypoints", value: 0.0, allowed: "at least one waypoint".into() });
     }
     for w in waypoints {
-        // The robot's attachment radius |r|: zero (on the axis) allowed.
-        if !(w[0].is_finite() && w[0] >= 0.0) {
-            return Err(Error::InvalidParameter { name: "r", value: w[0], allowed: "[0, inf)".into() });
-        }
+        check_open("r", w[0], f64::NEG_INFINITY, f64::INFINITY)?;
         check_open("omega", w[1], 0.0, f64::INFINITY)?;
         check_open("h", w[2], f64::NEG_INFINITY, f64::INFINITY)?;
     }
@@ -147,10 +145,10 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
     check_open("min_step", options.min_step, 0.0, options.max_step)?;
     check_open("Tbar_max", options.tbar_max, start.tbar, f64::INFINITY)?;
     let q = chain.forward(start, tol)?;
-    let mut controls = vec![[q.r.abs(), q.omega, q.h]];
+    let mut controls = vec![[q.r, q.omega, q.h]];
     controls.extend_from_slice(waypoints);
     let end = waypoints.len() as f64;
-    let pb = Problem { chain, path: Path { controls }, side: if q.r < 0.0 { -1.0 } else { 1.0 }, tol: *tol, tbar_max: options.tbar_max };
+    let pb = Problem { chain, path: Path { controls }, tol: *tol, tbar_max: options.tbar_max };
     let accept = 1e3 * tol.rtol;
 
     let (mut t, mut x) = (0.0, [start.tbar, start.c]);
@@ -320,7 +318,7 @@ mod tests {
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
         let q = chain.forward(p, &Tolerance::default()).unwrap();
-        [q.r.abs(), q.omega, q.h]
+        [q.r, q.omega, q.h]
     }
 
     #[test]
@@ -339,10 +337,29 @@ mod tests {
         for (t, p) in br.t.iter().zip(&br.points) {
             let q = chain.forward(p, &tol).unwrap();
             assert!((q.omega - (w0 + t * (w1 - w0))).abs() < 1e-12 * w1);
-            assert!((q.r.abs() - (r0 + t * (r1 - r0))).abs() < 1e-9 * chain.length);
+            assert!((q.r - (r0 + t * (r1 - r0))).abs() < 1e-9 * chain.length);
             assert!((q.h - (h0 + t * (h1 - h0))).abs() < 1e-9 * chain.length);
         }
         assert!(br.points.len() > 10);
+    }
+
+    #[test]
+    fn passes_the_top_through_the_axis() {
+        // Along c at fixed Lbar and Tbar an S-shape's top crosses the axis: the signed
+        // radius changes sign. Driven from one side to the other, the top passes the axis
+        // and the chain arrives at the configuration on the other side.
+        let chain = Chain::default();
+        let tol = Tolerance::default();
+        let r = |c: f64| chain.forward(&chain.point(14.0, 0.45, c).unwrap(), &tol).unwrap().r;
+        let cs: Vec<f64> = (1..99).map(|k| k as f64 / 100.0).collect();
+        let k = cs.windows(2).position(|w| r(w[0]).signum() != r(w[1]).signum()).expect("a sign change of r along c");
+        let (a, b) = (chain.point(14.0, 0.45, cs[k]).unwrap(), chain.point(14.0, 0.45, cs[k + 1]).unwrap());
+        let br = follow(&chain, &a, &[controls(&chain, &b)], &Options::default(), &tol).unwrap();
+        assert_eq!(br.outcome, Outcome::Reached);
+        let last = br.points.last().unwrap();
+        assert!((last.tbar - b.tbar).abs() < 1e-6 * b.tbar && (last.c - b.c).abs() < 1e-6, "{last:?} vs {b:?}");
+        let signs: Vec<f64> = br.points.iter().map(|p| chain.forward(p, &tol).unwrap().r.signum()).collect();
+        assert!(signs.contains(&1.0) && signs.contains(&-1.0));
     }
 
     #[test]
@@ -360,7 +377,9 @@ mod tests {
         assert_eq!((pair.len(), count(0.022).len(), count(0.023).len()), (2, 3, 1));
         let mut ends = Vec::new();
         for p in &pair {
-            let br = follow(&chain, p, &[[0.030, omega, h]], &Options::default(), &tol).unwrap();
+            // Outwards on the top's own side of the axis.
+            let side = chain.forward(p, &tol).unwrap().r.signum();
+            let br = follow(&chain, p, &[[side * 0.030, omega, h]], &Options::default(), &tol).unwrap();
             assert_eq!(br.outcome, Outcome::Fold, "from {p:?}");
             let r_end = 0.020 + br.t.last().unwrap() * 0.010;
             assert!(r_end > 0.022 && r_end < 0.023, "fold at r = {r_end}");
@@ -416,7 +435,7 @@ mod tests {
         assert!(follow(&chain, &a, &[], &o, &tol).is_err());
         assert!(follow(&chain, &a, &[[0.1, 0.0, 0.4]], &o, &tol).is_err());
         assert!(follow(&chain, &a, &[[f64::NAN, 5.0, 0.4]], &o, &tol).is_err());
-        assert!(follow(&chain, &a, &[[-0.1, 5.0, 0.4]], &o, &tol).is_err());
+        assert!(follow(&chain, &a, &[[f64::INFINITY, 5.0, 0.4]], &o, &tol).is_err());
         assert!(follow(&chain, &a, &[[0.1, 5.0, 0.4]], &Options { max_step: 0.0, ..o }, &tol).is_err());
         assert!(follow(&chain, &a, &[[0.1, 5.0, 0.4]], &Options { tbar_max: 1.0, ..o }, &tol).is_err());
     }

@@ -63,6 +63,22 @@ pub enum Linearisation {
     WithAir,
 }
 
+/// How `lambda_max` is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Eigensolver {
+    /// All eigenvalues of the dense Jacobian ([`eigenvalues`]), `O(N^3)`.
+    Dense,
+    /// Shift-invert Arnoldi on the block-tridiagonal structure ([`crate::spectrum`]),
+    /// `O(N)`.
+    Structured,
+    /// Dense below [`STRUCTURED_FROM_LINKS`] links, structured from there: below, the
+    /// dense eigenvalues are the faster (`cargo bench --bench stability`).
+    Auto,
+}
+
+/// From how many links [`Eigensolver::Auto`] uses the structured eigensolver.
+pub const STRUCTURED_FROM_LINKS: usize = 40;
+
 /// The lumped model of a chain: `links` springs of stiffness `stiffness`, in `air`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LumpedModel {
@@ -76,6 +92,8 @@ pub struct LumpedModel {
     pub air: Option<Air>,
     /// Which equilibrium the stability analysis linearises about.
     pub linearisation: Linearisation,
+    /// How `lambda_max` is computed.
+    pub eigensolver: Eigensolver,
 }
 
 /// The air force on a link `l` moving at airspeed `v`, and its derivatives.
@@ -153,17 +171,100 @@ impl State {
     }
 }
 
+/// The Jacobian `[[0, I], [K, D]]` of the `n = N - 1` moving nodes by its 3x3 blocks:
+/// `K = d(acceleration)/d(position)` couples only neighbouring nodes (block-tridiagonal),
+/// `D = d(acceleration)/d(velocity)` (Coriolis and air) only a node with itself
+/// (block-diagonal). Entries in 1/s^2 and 1/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JacobianBlocks {
+    /// `K_{i,i}`, node `i = 1..n` at index `i - 1`.
+    pub k_diag: Vec<Matrix3<f64>>,
+    /// `K_{i,i-1}`, node `i = 2..n` at index `i - 2`.
+    pub k_below: Vec<Matrix3<f64>>,
+    /// `K_{i,i+1}`, node `i = 1..n-1` at index `i - 1`.
+    pub k_above: Vec<Matrix3<f64>>,
+    /// `D_{i,i}`, node `i = 1..n` at index `i - 1`.
+    pub d: Vec<Matrix3<f64>>,
+}
+
+impl JacobianBlocks {
+    fn zeros(n: usize) -> Self {
+        let z = |k: usize| vec![Matrix3::zeros(); k];
+        JacobianBlocks { k_diag: z(n), k_below: z(n - 1), k_above: z(n - 1), d: z(n) }
+    }
+
+    /// Number of moving nodes `n = N - 1`; the state has `6 n` entries.
+    pub fn nodes(&self) -> usize {
+        self.k_diag.len()
+    }
+
+    /// The dense `6 n x 6 n` Jacobian.
+    pub fn dense(&self) -> Mat<f64> {
+        let n = self.nodes();
+        let mut jac = Mat::<f64>::zeros(6 * n, 6 * n);
+        for k in 0..3 * n {
+            jac[(k, 3 * n + k)] = 1.0;
+        }
+        let mut put = |i: usize, j: usize, b: &Matrix3<f64>| {
+            for a in 0..3 {
+                for c in 0..3 {
+                    jac[(3 * n + 3 * i + a, 3 * j + c)] = b[(a, c)];
+                }
+            }
+        };
+        for i in 0..n {
+            put(i, i, &self.k_diag[i]);
+            put(i, n + i, &self.d[i]);
+            if i > 0 {
+                put(i, i - 1, &self.k_below[i - 1]);
+                put(i - 1, i, &self.k_above[i - 1]);
+            }
+        }
+        jac
+    }
+}
+
 impl LumpedModel {
     /// A checked model.
     pub fn new(chain: Chain, links: usize, stiffness: f64, air: Option<Air>) -> Result<Self> {
         crate::error::check_count("links", links, 2, crate::lumped::MAX_LINKS)?;
         check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
-        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree })
+        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree, eigensolver: Eigensolver::Auto })
     }
 
     /// The same model, linearised about the given equilibrium.
     pub fn linearised_about(self, linearisation: Linearisation) -> Self {
         LumpedModel { linearisation, ..self }
+    }
+
+    /// The same model, computing `lambda_max` with `eigensolver`.
+    pub fn solved_by(self, eigensolver: Eigensolver) -> Self {
+        LumpedModel { eigensolver, ..self }
+    }
+
+    /// The same model with another number of links.
+    pub fn with_links(&self, links: usize) -> Result<Self> {
+        crate::error::check_count("links", links, 2, crate::lumped::MAX_LINKS)?;
+        Ok(LumpedModel { links, ..*self })
+    }
+
+    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver.
+    pub fn lambda_max(&self, jac: &JacobianBlocks) -> Result<f64> {
+        let structured = match self.eigensolver {
+            Eigensolver::Dense => false,
+            Eigensolver::Structured => true,
+            Eigensolver::Auto => self.links >= STRUCTURED_FROM_LINKS,
+        };
+        if structured {
+            Ok(crate::spectrum::lambda_max(jac, &crate::spectrum::Search::default())?.lambda_max)
+        } else {
+            lambda_max(&jac.dense())
+        }
+    }
+
+    /// `lambda_max` at a cube point, by the model's eigensolver.
+    pub fn lambda_max_at(&self, p: &Point) -> Result<f64> {
+        self.lambda_max(&self.blocks_from(&self.equilibrium(p)?, p)?)
     }
 
     /// Interior node mass `mu L / N`.
@@ -205,32 +306,33 @@ impl LumpedModel {
     /// The Jacobian of the first-order dynamics `d(xdot, xddot)/d(x, xdot)` at `state`,
     /// state ordered `[x_1 .. x_{N-1}, xdot_1 .. xdot_{N-1}]`, in closed form.
     pub fn jacobian(&self, omega: f64, state: &State, tensions: &[f64]) -> Mat<f64> {
-        let n = self.links - 1;
-        let mut jac = Mat::<f64>::zeros(6 * n, 6 * n);
-        for k in 0..3 * n {
-            jac[(k, 3 * n + k)] = 1.0;
-        }
+        self.jacobian_blocks(omega, state, tensions).dense()
+    }
+
+    /// The Jacobian at `state` by its 3x3 blocks ([`JacobianBlocks`]).
+    pub fn jacobian_blocks(&self, omega: f64, state: &State, tensions: &[f64]) -> JacobianBlocks {
+        let mut jac = JacobianBlocks::zeros(self.links - 1);
         self.add_springs(&mut jac, state, tensions);
         self.add_rotation(&mut jac, omega);
         self.add_air(&mut jac, omega, state);
         jac
     }
 
-    /// Adds `b / m` to the 3x3 block of `jac` whose rows are node `i`'s acceleration and
-    /// whose columns are node `j`'s position (`velocity` false) or velocity.
-    fn add_block(&self, jac: &mut Mat<f64>, i: usize, j: usize, velocity: bool, b: &Matrix3<f64>) {
-        let n = self.links - 1;
-        let (row, col) = (3 * n + 3 * (i - 1), 3 * (j - 1) + if velocity { 3 * n } else { 0 });
-        let m = self.mass();
-        for a in 0..3 {
-            for c in 0..3 {
-                jac[(row + a, col + c)] += b[(a, c)] / m;
-            }
+    /// Adds `b / m` to the block of `jac` whose rows are node `i`'s acceleration and whose
+    /// columns are node `j`'s position (`velocity` false) or velocity.
+    fn add_block(&self, jac: &mut JacobianBlocks, i: usize, j: usize, velocity: bool, b: &Matrix3<f64>) {
+        let b = b / self.mass();
+        match (velocity, j + 1 == i, j == i, j == i + 1) {
+            (true, _, true, _) => jac.d[i - 1] += b,
+            (false, true, _, _) => jac.k_below[i - 2] += b,
+            (false, _, true, _) => jac.k_diag[i - 1] += b,
+            (false, _, _, true) => jac.k_above[i - 1] += b,
+            _ => unreachable!("the Jacobian couples only neighbouring nodes, and velocities only on the diagonal"),
         }
     }
 
     /// The springs: node `i` feels `f(l_{i+1}) - f(l_i)`, `l_i = x_i - x_{i-1}`.
-    fn add_springs(&self, jac: &mut Mat<f64>, state: &State, tensions: &[f64]) {
+    fn add_springs(&self, jac: &mut JacobianBlocks, state: &State, tensions: &[f64]) {
         let x = &state.positions;
         for i in 1..self.links {
             let (_, below) = spring(&(x[i] - x[i - 1]), tensions[i - 1], self.stiffness);
@@ -246,7 +348,7 @@ impl LumpedModel {
     }
 
     /// Centrifugal `m omega^2 (x, y, 0)` and Coriolis `-2 m omega z x xdot`.
-    fn add_rotation(&self, jac: &mut Mat<f64>, omega: f64) {
+    fn add_rotation(&self, jac: &mut JacobianBlocks, omega: f64) {
         let m = self.mass();
         let centrifugal = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0)) * (m * omega * omega);
         let coriolis = -cross_z(omega) * (2.0 * m);
@@ -258,7 +360,7 @@ impl LumpedModel {
 
     /// The air on link `i`, acting on node `i`: it depends on `x_i` through the link and the
     /// airspeed, on `x_{i-1}` through the link, and on `xdot_i`.
-    fn add_air(&self, jac: &mut Mat<f64>, omega: f64, state: &State) {
+    fn add_air(&self, jac: &mut JacobianBlocks, omega: f64, state: &State) {
         let Some(air) = &self.air else { return };
         let (x, v) = (&state.positions, &state.velocities);
         let w = cross_z(omega);
@@ -349,11 +451,16 @@ impl LumpedModel {
 
     /// [`LumpedModel::equilibrium_jacobian`], given the drag-free equilibrium `eq` of `p`.
     pub fn jacobian_from(&self, eq: &Equilibrium, p: &Point) -> Result<Mat<f64>> {
+        Ok(self.blocks_from(eq, p)?.dense())
+    }
+
+    /// [`LumpedModel::jacobian_from`] by its blocks.
+    pub fn blocks_from(&self, eq: &Equilibrium, p: &Point) -> Result<JacobianBlocks> {
         match self.linearisation {
-            Linearisation::DragFree => Ok(self.jacobian(eq.omega, &State::at_rest(eq), &eq.tensions())),
+            Linearisation::DragFree => Ok(self.jacobian_blocks(eq.omega, &State::at_rest(eq), &eq.tensions())),
             Linearisation::WithAir => {
                 let (state, tensions, omega) = self.air_equilibrium_from(eq, p)?;
-                Ok(self.jacobian(omega, &state, &tensions))
+                Ok(self.jacobian_blocks(omega, &state, &tensions))
             }
         }
     }
@@ -524,22 +631,21 @@ mod tests {
             let an = dry.jacobian(omega, &st, &t);
             compare(&an, &numerical(links, &st, 1e-9, |s| dry.accelerations(omega, s, &tens(s))), &format!("springs, N = {links}"));
             // Rotation: centrifugal and Coriolis.
-            let mut an = Mat::<f64>::zeros(6 * (links - 1), 6 * (links - 1));
+            let mut an = JacobianBlocks::zeros(links - 1);
             dry.add_rotation(&mut an, omega);
+            let an = an.dense();
             compare(&an, &numerical(links, &st, 1e-6, |s| rotation_accelerations(&dry, omega, s)), &format!("rotation, N = {links}"));
             // Air: drag and lift.
-            let mut an = Mat::<f64>::zeros(6 * (links - 1), 6 * (links - 1));
+            let mut an = JacobianBlocks::zeros(links - 1);
             wet.add_air(&mut an, omega, &st);
+            let an = an.dense();
             compare(&an, &numerical(links, &st, 1e-7, |s| air_accelerations(&wet, omega, s)), &format!("air, N = {links}"));
             // And the whole Jacobian is their sum with the springs'.
-            let mut sum = Mat::<f64>::zeros(6 * (links - 1), 6 * (links - 1));
-            for k in 0..3 * (links - 1) {
-                sum[(k, 3 * (links - 1) + k)] = 1.0;
-            }
+            let mut sum = JacobianBlocks::zeros(links - 1);
             wet.add_springs(&mut sum, &st, &t);
             wet.add_rotation(&mut sum, omega);
             wet.add_air(&mut sum, omega, &st);
-            assert_eq!(sum, wet.jacobian(omega, &st, &t));
+            assert_eq!(sum.dense(), wet.jacobian(omega, &st, &t));
         }
     }
 

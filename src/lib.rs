@@ -25,6 +25,7 @@ pub mod ode;
 pub mod shape;
 pub mod shooting;
 pub mod simulation;
+pub mod spectrum;
 pub mod sweep;
 
 #[cfg(feature = "python")]

@@ -7,7 +7,7 @@
 
 use crate::chain::{Chain, Controls};
 use crate::continuation::{check_edges, follow, Options, Outcome};
-use crate::dynamics::{eigenvalues, lambda_max, Air, Linearisation, LumpedModel};
+use crate::dynamics::{eigenvalues, Air, Eigensolver, Linearisation, LumpedModel};
 use crate::sweep::{converged_sweep, sweep, Converged, Convergence, Record};
 use crate::error::{Error, Result};
 use crate::inverse::{solve_controls, Search};
@@ -301,14 +301,21 @@ struct PyLumpedModel {
 #[pymethods]
 impl PyLumpedModel {
     /// `air` is `(density, c_f, c_n)` or `None`; `with_air` linearises about the exact
-    /// equilibrium with air instead of the drag-free one.
+    /// equilibrium with air instead of the drag-free one; `eigensolver` is `dense`,
+    /// `structured` or `auto`.
     #[new]
-    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false))]
-    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool) -> PyResult<Self> {
+    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false, eigensolver="auto"))]
+    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool, eigensolver: &str) -> PyResult<Self> {
         let air = air.map(|(d, f, n)| Air::new(d, f, n)).transpose().map_err(to_py)?;
         let model = LumpedModel::new(chain.inner, links, stiffness, air).map_err(to_py)?;
         let lin = if with_air { Linearisation::WithAir } else { Linearisation::DragFree };
-        Ok(PyLumpedModel { inner: model.linearised_about(lin) })
+        let solver = match eigensolver {
+            "dense" => Eigensolver::Dense,
+            "structured" => Eigensolver::Structured,
+            "auto" => Eigensolver::Auto,
+            other => return Err(PyValueError::new_err(format!("eigensolver = {other:?} is not one of dense, structured, auto"))),
+        };
+        Ok(PyLumpedModel { inner: model.linearised_about(lin).solved_by(solver) })
     }
 
     /// The exact equilibrium with air: positions `(N+1, 3)`, stretch tensions, residual.
@@ -347,7 +354,7 @@ impl PyLumpedModel {
     /// `lambda_max` at one cube point.
     fn lambda_max(&self, py: Python<'_>, lbar: f64, tbar: f64, c: f64) -> PyResult<f64> {
         let model = self.inner;
-        compute(py, || lambda_max(&model.equilibrium_jacobian(&model.chain.point(lbar, tbar, c)?)?))
+        compute(py, || model.lambda_max_at(&model.chain.point(lbar, tbar, c)?))
     }
 
     /// Time-domain run from node positions and velocities `(N+1, 3)`, the top following

@@ -1,7 +1,7 @@
 //! The stability sweep: everything the atlas records about one point of the cube, and the
 //! same over many points in parallel (MODEL.md section 4).
 
-use crate::dynamics::{lambda_max, LumpedModel};
+use crate::dynamics::LumpedModel;
 use crate::error::{check_open, Result};
 use crate::ode::Tolerance;
 use crate::shape::Point;
@@ -37,7 +37,7 @@ pub fn record(model: &LumpedModel, p: &Point, tol: &Tolerance) -> Result<Record>
     let eq = model.equilibrium(p)?;
     let top = eq.top();
     Ok(Record {
-        lambda_max: lambda_max(&model.jacobian_from(&eq, p)?)?,
+        lambda_max: model.lambda_max(&model.blocks_from(&eq, p)?)?,
         crossings: q.crossings,
         lobes: q.lobes,
         r: q.r,
@@ -87,7 +87,7 @@ pub fn converged_record(model: &LumpedModel, p: &Point, tol: &Tolerance, converg
     let mut links = model.links;
     let mut last = record(model, p, tol)?;
     while 2 * links <= convergence.max_links {
-        let finer = LumpedModel::new(model.chain, 2 * links, model.stiffness, model.air)?.linearised_about(model.linearisation);
+        let finer = model.with_links(2 * links)?;
         let next = record(&finer, p, tol)?;
         let verdict = (last.lambda_max <= convergence.stable_below) == (next.lambda_max <= convergence.stable_below);
         let change = (next.lambda_max - last.lambda_max).abs();
@@ -111,7 +111,7 @@ pub fn converged_sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64
 mod tests {
     use super::*;
     use crate::chain::Chain;
-    use crate::dynamics::Air;
+    use crate::dynamics::{lambda_max, Air};
     use crate::lumped::PAPER_STIFFNESS;
 
     #[test]

@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import numpy as np
+
 from rotchain.cli import main
 
 
@@ -62,6 +64,25 @@ def test_a_converged_atlas_from_the_command_line(tmp_path, capsys):
     assert atlas.metadata["convergence"] is None and atlas.links.max() <= 40
     assert main(["atlas", "--grid", "2", "2", "2", "--links", "20", "--converge", "--max-links", "10", "--quiet", "-o", str(out)]) == 2
     assert "max_links" in capsys.readouterr().err
+    # The converged preset, on a small grid of its cube.
+    assert main(["atlas", "--preset", "converged", "--grid", "2", "2", "2", "--quiet", "-o", str(out)]) == 0
+    atlas = rotchain.Atlas.load(out)
+    assert atlas.links.min() >= 20 and atlas.links.max() <= 80 and atlas.metadata["converge"]["max_links"] == 80
+
+
+def test_the_eigensolver_from_the_command_line(tmp_path, capsys):
+    import rotchain
+
+    args = ["atlas", "--grid", "3", "2", "3", "--Lbar", "3", "25", "--Tbar", "0.42", "8", "--c", "0.15", "0.8", "--links", "40", "--convergence", "0", "--quiet"]
+    atlases = {}
+    for solver in ("dense", "structured"):
+        assert main([*args, "--eigensolver", solver, "-o", str(tmp_path / f"{solver}.h5")]) == 0
+        atlases[solver] = rotchain.Atlas.load(tmp_path / f"{solver}.h5")
+        assert atlases[solver].metadata["eigensolver"] == solver
+    dense, fast = atlases["dense"].lambda_max, atlases["structured"].lambda_max
+    assert np.abs(dense - fast).max() < 1e-6 and (dense > 0).any() and (dense <= 0).any()
+    assert main([*args, "--eigensolver", "qr", "-o", str(tmp_path / "x.h5")]) == 2
+    assert "eigensolver" in capsys.readouterr().err
 
 
 def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):

@@ -23,7 +23,8 @@ def test_reaches_the_configuration_the_path_leads_to(chain):
 def test_two_merging_configurations_end_at_one_fold(chain):
     pair = [p for p in chain.solve_controls(0.020, 15.0, 0.49) if p.Tbar < 5.0]
     assert len(pair) == 2
-    ends = [rotchain.follow(chain, p, [(0.030, 15.0, 0.49)]) for p in pair]
+    # Outwards, each on its top's own side of the axis.
+    ends = [rotchain.follow(chain, p, [(np.sign(p.r) * 0.030, 15.0, 0.49)]) for p in pair]
     assert [b.outcome for b in ends] == ["fold", "fold"]
     r_fold = [abs(b.r[-1]) for b in ends]
     assert 0.022 < r_fold[0] < 0.023 and abs(r_fold[0] - r_fold[1]) < 1e-5

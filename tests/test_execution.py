@@ -9,6 +9,18 @@ import rotchain
 from rotchain.continuation import check_edges
 
 
+def signed(q):
+    """A configuration's controls with its signed radius, as the continuation and the
+    planner take them (``Configuration.controls`` has the robot's ``abs(r)``)."""
+    return np.array([q.r, q.omega, q.h])
+
+
+def towards(qa, qb):
+    """The target of the paper's straight interpolation of the robot's controls from ``qa``
+    to ``qb``: ``abs(r)`` goes to ``qb``'s, the top staying on ``qa``'s side of the axis."""
+    return np.array([np.copysign(abs(qb.r), qa.r), qb.omega, qb.h])
+
+
 @pytest.fixture(scope="module")
 def model(chain):
     return rotchain.LumpedModel(chain, links=10)
@@ -17,7 +29,8 @@ def model(chain):
 def direct(chain, a, b):
     """Straight control interpolation from configuration a to b at the robot's speed, held
     10 s at b."""
-    return rotchain.Manipulator.paper().time_parameterise([chain.configuration(*a).controls, chain.configuration(*b).controls], hold=[0.0, 10.0])
+    qa, qb = chain.configuration(*a), chain.configuration(*b)
+    return rotchain.Manipulator.paper().time_parameterise([signed(qa), towards(qa, qb)], hold=[0.0, 10.0])
 
 
 def held(sim, trajectory):
@@ -61,7 +74,7 @@ def test_rest_straight_to_the_first_mode_fails_at_the_robots_speed(first_mode_pl
     chain does arrive at B: the failure is the speed."""
     a, b = first_mode_plan.waypoints[0], first_mode_plan.waypoints[-1]
     target = chain.configuration(*b)
-    check = check_edges(model, [a], [target.controls], Tbar_max=42.0)
+    check = check_edges(model, [a], [towards(chain.configuration(*a), target)], Tbar_max=42.0)
     assert check["outcome"] == ["left the cube"]
     fast = direct(chain, a, b)
     sim = rotchain.simulate(model, a, fast, output_dt=0.05)
@@ -87,5 +100,5 @@ def test_first_mode_straight_to_the_second_stays_in_the_first(first_mode_plan, p
     hold = held(sim, trajectory)
     assert chain.configuration(*f).lobes == 2 and set(sim.lobes[hold]) == {1}
     assert distance_from(model, sim, f, hold).min() > 0.1
-    check = check_edges(model, [b], [chain.configuration(*f).controls], Tbar_max=42.0)
+    check = check_edges(model, [b], [towards(chain.configuration(*b), chain.configuration(*f))], Tbar_max=42.0)
     assert check["outcome"] == ["left the cube"] and check["max_lambda"][0] < 0 and check["end"][0][1] > 41.9

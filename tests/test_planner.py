@@ -8,6 +8,12 @@ import rotchain
 from rotchain.planner import Mode, Plan, plan
 
 
+def signed(q):
+    """A configuration's controls with its signed radius, as the continuation and the
+    planner take them (``Configuration.controls`` has the robot's ``abs(r)``)."""
+    return np.array([q.r, q.omega, q.h])
+
+
 @pytest.fixture(scope="module")
 def atlas(paper_atlas):
     return paper_atlas
@@ -29,15 +35,15 @@ def test_every_leg_meets_the_three_conditions(found, atlas, chain):
     for a, b, lam in zip(found.waypoints[:-1], found.waypoints[1:], found.edge_lambda):
         assert 0.1 < abs(a[2] - b[2]) < 0.5                     # condition 1
         qa, qb = chain.configuration(*a), chain.configuration(*b)
-        seg = np.linspace(0, 1, 33)[:, None] * (np.array(qb.controls) - qa.controls) + qa.controls
+        seg = np.linspace(0, 1, 33)[:, None] * (np.array(signed(qb)) - signed(qa)) + signed(qa)
         assert robot.feasible(seg[:, 0], seg[:, 1], seg[:, 2]).all()  # condition 3
-        br = rotchain.follow(chain, a, [qb.controls], model=model, Tbar_max=42.0)
+        br = rotchain.follow(chain, a, [signed(qb)], model=model, Tbar_max=42.0)
         assert br.outcome == "reached" and np.allclose(br.end, b, rtol=1e-6)  # arrives at b itself
         assert br.lambda_max.max() == pytest.approx(lam) and lam <= 1.0       # condition 2
     # The trajectory executes it: from the start's controls to the goal's, held 5 s there.
     t = found.trajectory
-    assert np.allclose([t["r"][0], t["omega"][0], t["h"][0]], chain.configuration(*found.waypoints[0]).controls)
-    assert np.allclose([t["r"][-1], t["omega"][-1], t["h"][-1]], chain.configuration(*goal).controls)
+    assert np.allclose([t["r"][0], t["omega"][0], t["h"][0]], signed(chain.configuration(*found.waypoints[0])))
+    assert np.allclose([t["r"][-1], t["omega"][-1], t["h"][-1]], signed(chain.configuration(*goal)))
     assert found.duration - t["waypoint_times"][-1] == pytest.approx(5.0, abs=0.02)
 
 
@@ -49,7 +55,7 @@ def test_the_trajectory_carries_the_planned_configuration(found, chain):
     # interpolation between the branch's points, 1/50 of a leg apart).
     i = len(t["t"]) // 3
     q = chain.configuration(t["Lbar"][i], t["Tbar"][i], t["c"][i])
-    assert np.allclose(q.controls, [t["r"][i], t["omega"][i], t["h"][i]], rtol=1e-4, atol=1e-9)
+    assert np.allclose(signed(q), [t["r"][i], t["omega"][i], t["h"][i]], rtol=1e-4, atol=1e-9)
     assert np.nanmax(t["lambda_max"]) <= 1.0 and not np.isnan(t["lambda_max"]).any()
 
 
@@ -57,11 +63,11 @@ def test_legs_are_slow_enough_to_be_quasi_static(found, chain):
     """On each leg the chain's lag (lag_gain ds/dt) stays below the transient, 2 mm."""
     model = rotchain.LumpedModel(chain, links=10)
     t = found.trajectory
-    starts, targets = found.waypoints[:-1], [chain.configuration(*b).controls for b in found.waypoints[1:]]
+    starts, targets = found.waypoints[:-1], [signed(chain.configuration(*b)) for b in found.waypoints[1:]]
     gains = rotchain.continuation.check_edges(model, starts, targets, Tbar_max=42.0)["lag_gain"]
     wt = t["waypoint_times"]
     for k, (a, b) in enumerate(zip(starts, targets)):
-        d = np.array(b) - chain.configuration(*a).controls
+        d = np.array(b) - signed(chain.configuration(*a))
         on = (t["t"] > wt[k]) & (t["t"] < wt[k + 1])
         j = int(np.argmax(np.abs(d)))
         ds_dt = np.abs(np.stack([t["r_dot"], t["omega_dot"], t["h_dot"]], axis=1)[on, j]) / abs(d[j])

@@ -83,3 +83,23 @@ def test_linearising_about_the_equilibrium_with_air(chain):
     assert atlas.metadata["equilibrium"] == "with_air" and atlas.lambda_max[0, 0, 0] == b
     with pytest.raises(ValueError, match="equilibrium"):
         rotchain.LumpedModel(chain, equilibrium="magic")
+
+
+@pytest.mark.parametrize("links", [10, 40])
+def test_the_structured_eigensolver_agrees_with_the_dense_one(chain, links):
+    dense = rotchain.LumpedModel(chain, links=links, eigensolver="dense")
+    fast = rotchain.LumpedModel(chain, links=links, eigensolver="structured")
+    verdicts = set()
+    for q in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (12.0, 1.0, 0.5), (25.0, 8.0, 0.8), (9.0, 11.6, 0.49)]:
+        a, b = dense.lambda_max(*q), fast.lambda_max(*q)
+        assert abs(a - b) < 1e-6, (q, a, b)
+        verdicts.add(a <= 0)
+    assert verdicts == {True, False}
+
+
+def test_the_eigensolver_is_kept_and_checked(chain):
+    model = rotchain.LumpedModel(chain, links=20)
+    assert model.eigensolver == "auto" and model.with_links(40).eigensolver == "auto"
+    assert rotchain.LumpedModel(chain, eigensolver="structured").with_links(20).eigensolver == "structured"
+    with pytest.raises(ValueError, match="eigensolver = 'qr'"):
+        rotchain.LumpedModel(chain, eigensolver="qr")

@@ -148,7 +148,7 @@ class Atlas:
             f"grid {self.shape[0]} x {self.shape[1]} x {self.shape[2]} = {self.lambda_max.size} configurations: "
             f"Lbar {self.Lbar[0]:g}..{self.Lbar[-1]:g}, Tbar {self.Tbar[0]:g}..{self.Tbar[-1]:g}, c {self.c[0]:g}..{self.c[-1]:g}",
             f"lumped model: {links}, stiffness {m['stiffness']:g} N/m, air {m['air'] if m['air'] else 'none'}, "
-            f"linearised about the {m.get('equilibrium', 'drag-free')} equilibrium",
+            f"linearised about the {m.get('equilibrium', 'drag-free')} equilibrium, lambda_max by the {m.get('eigensolver', 'dense')} eigensolver",
         ]
         if "seconds" in m:
             lines.append(f"time: {m['seconds']:.1f} s on {m['threads']} threads")

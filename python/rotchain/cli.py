@@ -26,9 +26,12 @@ ROBOTS = ("paper", "free")
 #: links: on 400 random points the median change of lambda_max at a further doubling falls
 #: from 5.4e-2 to 1.1e-2 1/s; where Tbar < 2 a quarter of the verdicts still change (5% at
 #: 40 links), but 20 links on a 40^3 grid is what a 2-core machine sweeps in two minutes.
+#: "converged" is the paper's grid with the links chosen per point (``--converge``), from 10
+#: up to 80.
 PRESETS = {
     "paper": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "convergence": 500},
     "default": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (40, 40, 40), "links": 20, "convergence": 1000},
+    "converged": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "converge": True},
 }
 
 
@@ -89,8 +92,9 @@ def _atlas(args) -> int:
     grid = args.grid or preset["grid"]
     axes = {name: np.linspace(*(getattr(args, name) or preset[name]), n) for name, n in zip(("Lbar", "Tbar", "c"), grid)}
     links = args.links or preset["links"]
-    convergence = preset["convergence"] if args.convergence is None else args.convergence
-    if args.converge:
+    converge = args.converge or preset.get("converge", False)
+    convergence = preset.get("convergence", 0) if args.convergence is None else args.convergence
+    if converge:
         # A converged atlas checks every point itself.
         convergence = 0
     out = pathlib.Path(args.output)
@@ -104,6 +108,7 @@ def _atlas(args) -> int:
         stiffness=args.stiffness,
         air=None if args.no_air else Air(),
         equilibrium="with_air" if args.air_equilibrium else "drag-free",
+        eigensolver=args.eigensolver,
     )
     client = None
     if args.scheduler:
@@ -115,7 +120,7 @@ def _atlas(args) -> int:
         convergence = 0
     try:
         atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
-                      converge=args.converge, max_links=args.max_links, client=client, store=args.store)
+                      converge=converge, max_links=args.max_links, client=client, store=args.store)
     finally:
         if client is not None:
             client.close()
@@ -258,6 +263,8 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
     a.add_argument("--converge", action="store_true", help="double the links per point from --links until the verdict and lambda_max stop changing")
     a.add_argument("--max-links", type=int, default=80, help="most links --converge tries")
+    a.add_argument("--eigensolver", choices=("auto", "dense", "structured"), default="auto",
+                   help="lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from 40 links)")
     a.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) whose workers compute the atlas in chunks")
     a.add_argument("--store", metavar="DIR", help="with --scheduler: the chunk files, on a file system every worker shares; a rerun skips the chunks there")
     a.add_argument("--threads", type=int, help="worker threads (default: all cores)")

@@ -55,8 +55,10 @@ class Branch:
 def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=21.0, rtol=1e-10, atol=1e-12) -> Branch:
     """Follows the branch of steady configurations through ``start`` (a
     :class:`~rotchain.Configuration` or ``(Lbar, Tbar, c)``) while the robot's controls move
-    linearly from the start's own ``(abs(r), omega, h)`` through ``waypoints`` (rows of
-    ``(abs(r), omega, h)`` in m, rad/s, m), quasi-statically.
+    linearly from the start's own ``(r, omega, h)`` through ``waypoints`` (rows of
+    ``(r, omega, h)`` in m, rad/s, m), quasi-statically. ``r`` is signed, as a
+    configuration's :attr:`~rotchain.Configuration.r`: its top's ``x`` in the plane of its
+    shape. A path between signs takes the top through the axis.
 
     Steps are Euler predictions corrected by Newton's method, at most ``max_step`` of a
     path segment long; a fold (two configurations merging, the branch turning back) or the
@@ -66,7 +68,7 @@ def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=2
 
     >>> chain = Chain()
     >>> a, b = chain.configuration(10.0, 2.0, 0.5), chain.configuration(11.0, 2.3, 0.55)
-    >>> br = follow(chain, a, [b.controls])
+    >>> br = follow(chain, a, [(b.r, b.omega, b.h)])
     >>> br.outcome, [round(x, 6) for x in br.end]
     ('reached', [11.0, 2.3, 0.55])
     """
@@ -92,7 +94,8 @@ def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=2
 def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=None, rtol=1e-10, atol=1e-12) -> dict:
     """The planner's expensive edge check, for many edges in parallel (Rust, without the
     GIL): from each configuration ``starts[i]`` (rows ``(Lbar, Tbar, c)``) the controls move
-    straight to ``targets[i]`` (rows ``(abs(r), omega, h)``), the chain follows its branch,
+    straight to ``targets[i]`` (rows ``(r, omega, h)``, ``r`` signed as in :func:`follow`),
+    the chain follows its branch,
     and ``lambda_max`` of ``model`` is evaluated at every point of it.
 
     Returns a dict: ``outcome`` (list of ``"reached"``, ``"fold"``, ``"left the cube"``),
@@ -102,7 +105,7 @@ def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=No
     >>> from rotchain import Chain, LumpedModel
     >>> chain = Chain()
     >>> a, b = chain.configuration(10.0, 2.0, 0.5), chain.configuration(11.0, 2.3, 0.55)
-    >>> out = check_edges(LumpedModel(chain), [(10.0, 2.0, 0.5)], [b.controls])
+    >>> out = check_edges(LumpedModel(chain), [(10.0, 2.0, 0.5)], [(b.r, b.omega, b.h)])
     >>> out["outcome"], bool(out["max_lambda"][0] > 1.0)     # reachable, but not stably
     (['reached'], True)
     """

@@ -34,6 +34,7 @@ def _spec(model: LumpedModel) -> dict:
         "stiffness": model.stiffness,
         "air": None if model.air is None else [model.air.density, model.air.c_f, model.air.c_n],
         "equilibrium": model.equilibrium_kind,
+        "eigensolver": model.eigensolver,
     }
 
 
@@ -41,7 +42,9 @@ def _model(spec: dict) -> LumpedModel:
     from .chain import Chain
 
     air = None if spec["air"] is None else Air(*spec["air"])
-    return LumpedModel(Chain(*spec["chain"]), links=spec["links"], stiffness=spec["stiffness"], air=air, equilibrium=spec["equilibrium"])
+    return LumpedModel(
+        Chain(*spec["chain"]), links=spec["links"], stiffness=spec["stiffness"], air=air, equilibrium=spec["equilibrium"], eigensolver=spec["eigensolver"]
+    )
 
 
 def _chunk_path(store: pathlib.Path, k: int) -> pathlib.Path:

@@ -104,7 +104,7 @@ class Manipulator:
 
     def segment_time(self, a, b, speed=np.inf, acceleration=np.inf) -> float:
         """Time (s) of the time-optimal rest-to-rest motion along the straight control
-        segment ``a -> b`` (rows ``(abs(r), omega, h)``), with the path parameter ``s`` (0 to
+        segment ``a -> b`` (rows ``(r, omega, h)``, ``r`` signed), with the path parameter ``s`` (0 to
         1) bounded as in :meth:`time_parameterise`'s ``path_limits``. Along a straight line
         the path speed is at most ``min_k vmax_k / |b_k - a_k|`` and its acceleration
         ``min_k amax_k / |b_k - a_k|``, so the profile is bang-(coast)-bang: the closed form
@@ -124,7 +124,7 @@ class Manipulator:
         return float(2.0 * np.sqrt(1.0 / acc) if v * v / acc >= 1.0 else 1.0 / v + v / acc)
 
     def time_parameterise(self, waypoints, hold=0.0, dt=0.01, path_limits=None) -> dict[str, np.ndarray]:
-        """Times the control path through ``waypoints`` (rows ``(abs(r), omega, h)``), each
+        """Times the control path through ``waypoints`` (rows ``(r, omega, h)``, ``r`` signed), each
         segment a straight line in control space traversed as fast as :attr:`rates` and
         :attr:`accelerations` allow (time-optimal path parameterisation, by toppra), from
         rest to rest; the robot then holds each waypoint for ``hold`` seconds (a number, or
@@ -209,7 +209,8 @@ def end_effector(trajectory) -> dict[str, np.ndarray]:
     """The end-effector motion the robot executes for a timed control ``trajectory``
     (from :meth:`Manipulator.time_parameterise`): the angle ``theta(t)``, ``theta' = omega``
     (rad), and ``position``, ``velocity``, ``acceleration`` (arrays ``(n, 3)`` in m, m/s,
-    m/s^2) of ``x(t) = (abs(r) cos(theta), abs(r) sin(theta), h)`` in the inertial frame.
+    m/s^2) of ``x(t) = (r cos(theta), r sin(theta), h)`` in the inertial frame (``r``
+    signed: a path through ``r = 0`` takes the end effector through the axis).
     The angle is integrated with the trapezoidal rule on the trajectory's samples (second
     order in their spacing)."""
     t, r, omega, h = (np.asarray(trajectory[k], dtype=float) for k in ("t", "r", "omega", "h"))

@@ -54,7 +54,9 @@ def model_of(source) -> LumpedModel:
     ch = m["chain"]
     chain = Chain(ch["length"], ch["density"], ch["diameter"], ch["g"], ch["fixed_end"])
     air = None if m["air"] is None else Air(**m["air"])
-    return LumpedModel(chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"))
+    return LumpedModel(
+        chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto")
+    )
 
 
 @dataclass(eq=False)
@@ -222,7 +224,9 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     keep = pool if pool.size <= nodes else rng.choice(pool, size=nodes, replace=False)
     chosen = np.unique(np.concatenate([keep, start_nodes, *goal_nodes]))
     L, T, C = (g.ravel()[chosen] for g in np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij"))
-    ctrl = np.stack([np.abs(atlas.r.ravel()[chosen]), atlas.omega.ravel()[chosen], atlas.h.ravel()[chosen]], axis=1)
+    # Signed radii: a leg between configurations with their tops on opposite sides of the
+    # axis moves the top through it.
+    ctrl = np.stack([atlas.r.ravel()[chosen], atlas.omega.ravel()[chosen], atlas.h.ravel()[chosen]], axis=1)
     # Neighbourhoods in the cube scaled so that the dc window is near: c counts a quarter.
     span = lambda a: max(float(a[-1] - a[0]), 1e-12)  # noqa: E731
     coords = np.stack([L / span(atlas.Lbar), T / span(atlas.Tbar), 0.25 * C], axis=1)
@@ -370,7 +374,8 @@ def quasi_static_trajectory(model, robot, waypoints, hold=0.0, transient=2e-3, p
     ('2.1 s', 0.45)
     """
     waypoints = [tuple(float(x) for x in w) for w in waypoints]
-    controls = np.array([model.chain.configuration(*w).controls for w in waypoints])
+    configurations = [model.chain.configuration(*w) for w in waypoints]
+    controls = np.array([(q.r, q.omega, q.h) for q in configurations])
     if path_limits is None:
         if not (np.isfinite(transient) and transient > 0):
             raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
@@ -387,7 +392,7 @@ def _along(model, waypoints, controls, holds, trajectory, Tbar_max) -> dict:
     of the trajectory: during holds the waypoint, on each leg the branch the continuation
     follows, at the point of it whose controls the robot has reached."""
     t, wt = trajectory["t"], trajectory["waypoint_times"]
-    at = np.stack([np.abs(trajectory["r"]), trajectory["omega"], trajectory["h"]], axis=1)
+    at = np.stack([trajectory["r"], trajectory["omega"], trajectory["h"]], axis=1)
     # The robot arrives at waypoint k at wt[k] and holds it; then leg k starts.
     last = np.clip(np.searchsorted(wt, t, side="right") - 1, 0, len(waypoints) - 1)
     cube = np.array(waypoints, dtype=float)[last]

@@ -65,7 +65,8 @@ def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.0
     makes the chain trail out of its plane.
 
     The bottom node is fixed, the top follows the end-effector path
-    ``(abs(r) cos(theta), abs(r) sin(theta), h)``; gravity, the stiff links and (unless the
+    ``(r cos(theta), r sin(theta), h)``, ``r`` signed as in the start configuration (its
+    top at ``x = r`` in its own plane); gravity, the stiff links and (unless the
     model has none) the air act on the rest. Velocity Verlet with a step below the links'
     stability limit; ``duration`` defaults to the trajectory's, samples every
     ``output_dt`` seconds. A trajectory with the planned configuration along it (columns
@@ -82,21 +83,22 @@ def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.0
         raise ValueError(f"the trajectory starts at omega = {omega} rad/s, the start configuration turns at {q.omega} rad/s")
     # The lumped chain whose top is where the robot holds it: the continuous controls put
     # the lumped top a discretisation error away, and a jump there would ring the links.
-    side = -1.0 if q.r < 0 else 1.0
     r0, h0 = float(trajectory["r"][0]), float(trajectory["h"][0])
-    x0 = np.ascontiguousarray(model.steady_shape(*start, r=side * r0, h=h0))
+    if r0 * q.r < 0:
+        raise ValueError(f"the trajectory starts at signed r = {r0} m, the start configuration's top is at r = {q.r} m, on the other side")
+    x0 = np.ascontiguousarray(model.steady_shape(*start, r=r0, h=h0))
     v0 = np.stack([-omega * x0[:, 1], omega * x0[:, 0], np.zeros(len(x0))], axis=1)
     # The frame turning with the configuration: at angle theta(t) (theta' = omega), the top
     # at x = signed r in it. Past the trajectory's end the robot holds its last controls.
     t_drive, theta = ee["t"], ee["theta"]
     w_t = np.asarray(trajectory["omega"], dtype=float)
-    r_t, h_t = np.abs(np.asarray(trajectory["r"], dtype=float)), np.asarray(trajectory["h"], dtype=float)
+    r_t, h_t = np.asarray(trajectory["r"], dtype=float), np.asarray(trajectory["h"], dtype=float)
     if duration > t_drive[-1]:
         extra = np.array([t_drive[-1] + max(duration - t_drive[-1], output_dt) + output_dt])
         theta = np.append(theta, theta[-1] + w_t[-1] * (extra[0] - t_drive[-1]))
         r_t, h_t, w_t = np.append(r_t, r_t[-1]), np.append(h_t, h_t[-1]), np.append(w_t, w_t[-1])
         t_drive = np.append(t_drive, extra)
-    drive = [np.ascontiguousarray(a, dtype=np.float64) for a in (t_drive, side * r_t, theta, w_t, h_t)]
+    drive = [np.ascontiguousarray(a, dtype=np.float64) for a in (t_drive, r_t, theta, w_t, h_t)]
     out = model._core.simulate(x0, v0, drive, float(duration), float(output_dt), dt)
     th = out["theta"]
     p = out["positions"]
@@ -106,7 +108,7 @@ def simulate(model: LumpedModel, start, trajectory, duration=None, output_dt=0.0
     if all(k in trajectory for k in ("Lbar", "Tbar", "c")):
         # Past the trajectory's end the plan holds its last configuration.
         planned = np.stack([np.interp(out["t"], trajectory["t"], np.asarray(trajectory[k], dtype=float)) for k in ("Lbar", "Tbar", "c")], axis=1)
-        tops = np.stack([side * np.interp(out["t"], t_drive, r_t), np.interp(out["t"], t_drive, h_t)], axis=1)
+        tops = np.stack([np.interp(out["t"], t_drive, r_t), np.interp(out["t"], t_drive, h_t)], axis=1)
         shapes = model._core.steady_shapes(np.ascontiguousarray(planned), np.ascontiguousarray(tops))
         distance = np.linalg.norm(rotating - shapes, axis=2).max(axis=1)
     rho = rotating[:, 1:, 0]

@@ -14,6 +14,11 @@ from .configuration import LumpedEquilibrium
 #: Where the Jacobian may be evaluated.
 EQUILIBRIA = ("drag-free", "with_air")
 
+#: How ``lambda_max`` may be computed: all eigenvalues of the dense Jacobian
+#: (``O(N^3)``), shift-invert Arnoldi on its block-tridiagonal structure (``O(N)``), or
+#: ``auto``: dense below 40 links, where it is the faster, structured from 40.
+EIGENSOLVERS = ("auto", "dense", "structured")
+
 
 @dataclass(frozen=True)
 class Air:
@@ -54,6 +59,13 @@ class LumpedModel:
     asymptotically stable when :meth:`lambda_max`, the largest real part of its eigenvalues
     (1/s), is not positive.
 
+    ``eigensolver`` chooses how :meth:`lambda_max` is found: ``"dense"`` computes every
+    eigenvalue of the dense Jacobian (``O(N^3)``); ``"structured"`` uses shift-invert
+    Arnoldi on its block-tridiagonal structure, at the origin (where every instability
+    lives) and at the top of the spectrum (where the least damped stable modes are), which
+    costs ``O(N)`` and agrees with the dense values to 1e-6 1/s; ``"auto"`` (the default)
+    is dense below 40 links, where that is the faster, and structured from 40.
+
     >>> model = LumpedModel(Chain(), links=10)
     >>> model.jacobian(3.0, 2.0, 0.3).shape
     (54, 54)
@@ -63,26 +75,33 @@ class LumpedModel:
     True
     """
 
-    def __init__(self, chain: Chain, links=10, stiffness=PAPER_STIFFNESS, air: Air | None = Air(), equilibrium="drag-free"):
+    def __init__(
+        self, chain: Chain, links=10, stiffness=PAPER_STIFFNESS, air: Air | None = Air(), equilibrium="drag-free", eigensolver="auto"
+    ):
         if equilibrium not in EQUILIBRIA:
             raise ValueError(f"equilibrium = {equilibrium!r} is not one of {EQUILIBRIA}")
+        if eigensolver not in EIGENSOLVERS:
+            raise ValueError(f"eigensolver = {eigensolver!r} is not one of {EIGENSOLVERS}")
         self.chain = chain
         self.links = _count("links", links, 2)
         self.stiffness = float(stiffness)
         self.air = air
         self.equilibrium_kind = equilibrium
+        self.eigensolver = eigensolver
         core_air = None if air is None else (float(air.density), float(air.c_f), float(air.c_n))
-        self._core = _core.LumpedModel(chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air")
+        self._core = _core.LumpedModel(
+            chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air", eigensolver
+        )
 
     def __repr__(self) -> str:
         return (
             f"LumpedModel({self.chain!r}, links={self.links}, stiffness={self.stiffness}, air={self.air!r}, "
-            f"equilibrium={self.equilibrium_kind!r})"
+            f"equilibrium={self.equilibrium_kind!r}, eigensolver={self.eigensolver!r})"
         )
 
     def with_links(self, links: int) -> LumpedModel:
         """The same model with another number of links."""
-        return LumpedModel(self.chain, links, self.stiffness, self.air, self.equilibrium_kind)
+        return LumpedModel(self.chain, links, self.stiffness, self.air, self.equilibrium_kind, self.eigensolver)
 
     def equilibrium(self, Lbar, Tbar, c) -> LumpedEquilibrium:
         """The equilibrium the model is linearised about at ``(Lbar, Tbar, c)``: the
@@ -122,5 +141,11 @@ class LumpedModel:
         return self._core.eigenvalues(float(Lbar), float(Tbar), float(c))
 
     def lambda_max(self, Lbar, Tbar, c) -> float:
-        """The largest real part of the eigenvalues (1/s)."""
+        """The largest real part of the eigenvalues (1/s), by the model's ``eigensolver``.
+
+        >>> fine = LumpedModel(Chain(), links=80)
+        >>> dense = LumpedModel(Chain(), links=80, eigensolver="dense")
+        >>> abs(fine.lambda_max(3.0, 2.0, 0.3) - dense.lambda_max(3.0, 2.0, 0.3)) < 1e-6
+        True
+        """
         return self._core.lambda_max(float(Lbar), float(Tbar), float(c))

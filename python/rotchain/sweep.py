@@ -67,6 +67,7 @@ def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, l
         "links": model.links,
         "stiffness": model.stiffness,
         "equilibrium": model.equilibrium_kind,
+        "eigensolver": model.eigensolver,
         "rtol": float(rtol),
         "atol": float(atol),
         "stability_tolerance": STABILITY_TOLERANCE,

@@ -1,0 +1,710 @@
+//! `lambda_max` from the block structure of the Jacobian, in time about linear in `N`
+//! (issue 5), against the dense `O(N^3)` eigenvalues of [`crate::dynamics::eigenvalues`].
+//!
+//! The Jacobian is `J = [[0, I], [K, D]]` with `K` block-tridiagonal and `D`
+//! block-diagonal ([`JacobianBlocks`]). An eigenvalue `lambda` of `J` is a root of the
+//! quadratic pencil `Q(lambda) = lambda^2 I - lambda D - K`, and
+//! `(J - sigma I)^-1 (a, b) = (x, a + sigma x)` with `Q(sigma) x = (D - sigma) a - b`:
+//! one banded LU of `Q(sigma)` (`3 n` rows, five sub- and superdiagonals, `O(n)`) makes
+//! the shift-invert operator cheap, and Arnoldi's method on it finds the eigenvalues
+//! nearest the shift `sigma` first (Saad, *Numerical Methods for Large Eigenvalue
+//! Problems*, 2nd ed., SIAM 2011, sections 6.2 and 7.1; Tisseur & Meerbergen, "The
+//! quadratic eigenvalue problem", *SIAM Review* 43, 2001, section 3.4). Each Ritz value
+//! carries the usual residual estimate `|h_{m+1,m}| |y_m|`, which bounds the error of
+//! `theta = 1 / (lambda - sigma)` and so that of `lambda` by `|h_{m+1,m}| |y_m| / |theta|^2`;
+//! only Ritz values inside the disk about `sigma` where every Ritz value has converged
+//! are kept.
+//!
+//! Where to shift comes from the structure of the spectrum (MODEL.md section 3), measured
+//! against the dense eigenvalues:
+//!
+//! - **Unstable configurations.** Their unstable eigenvalues are slow (`|lambda|` a few
+//!   tens of 1/s): they are long transverse modes, driven by the centrifugal force
+//!   against the tension. One shift at the origin finds them, and a bound certifies that
+//!   nothing outside its disk is larger ([`outside_bound`]): from the Rayleigh quotient of
+//!   a unit eigenvector, `lambda = u* D u + u* K u / lambda`, every eigenvalue with
+//!   `|lambda| >= R` has `Re lambda <= (delta_max + |K_a| / R)^+ / (1 - kappa_max / R^2)`,
+//!   where `delta_max` is the largest eigenvalue of the symmetric part of the block-diagonal
+//!   `D` (negative: the air damps every direction), `K_a` the skew part of `K` (the air's
+//!   circulatory force), and `kappa_max` the largest eigenvalue of its symmetric part,
+//!   bounded by Sylvester inertia counts of block `L D L^T` factorisations (`O(n)` each).
+//!   When the best eigenvalue in the disk beats the bound, it is `lambda_max`; when it does
+//!   not, the Arnoldi run is doubled.
+//! - **Stable configurations.** Their `lambda_max` (`-1e-6` to `-1e-3` 1/s) belongs to the
+//!   fast modes of the stiff links, up to `2 sqrt(k / m)` (`3e5` 1/s at 80 links). For
+//!   them `Re lambda` is `u* D_sym u / 2`, the air's damping averaged over the chain with
+//!   the mode's shape as weight: nearly the same for all of them (at 80 links typically 46
+//!   lie within 1e-6 1/s of the largest), alternating from one to the next at the upper
+//!   edge of the spectrum. Over 1,240 random stable configurations at 10 to 160 links, the
+//!   20 fastest eigenvalues always held one within 2e-7 1/s of `lambda_max`. So a long run
+//!   at the upper edge finds them, and a climb along the axis from the best (shifting near
+//!   it, moving to the best in its disk) stops once a disk shows it with at least three
+//!   smaller neighbours on each side.
+//!
+//! The static part of stability, the number of positive eigenvalues of `K_s`
+//! ([`static_index`]), does not decide the verdict here: the Kelvin-Tait-Chetaev theorem
+//! (dissipation in every direction makes a statically unstable equilibrium unstable)
+//! assumes no circulatory force, and gyroscopically stabilised configurations with four
+//! statically unstable directions are stable under the air's lift. It serves to lengthen
+//! the origin's Arnoldi run where an unstable eigenvalue may hide.
+//!
+//! Cost: one origin run (24 or 48 steps) for an unstable configuration; for a stable one
+//! also one placing run, one 32-step run at the edge, and usually one or two short climbs.
+//! Each run costs `O(n m^2)` for `m` steps, so a configuration costs `O(n)` against the
+//! dense `O(n^3)`. A spectrum with fewer eigenvalues than the origin's Arnoldi steps is
+//! found whole.
+
+use crate::dynamics::JacobianBlocks;
+use crate::error::{Error, Result};
+use faer::c64;
+use faer::{Col, Mat};
+use nalgebra::Matrix3;
+
+/// Sub- and superdiagonals of `Q(sigma)`: a row of node `i` reaches the columns of nodes
+/// `i - 1 .. i + 1`.
+const KL: usize = 5;
+const KU: usize = 5;
+/// Width of a row of the band storage: the subdiagonals, and the superdiagonals with the
+/// fill-in of partial pivoting.
+const WIDTH: usize = 2 * KL + KU + 1;
+
+/// The LU factorisation with partial pivoting of the banded `Q(sigma)` (LAPACK's `zgbtrf`
+/// scheme, row-wise).
+struct BandLu {
+    rows: usize,
+    ab: Vec<c64>,
+    pivots: Vec<usize>,
+}
+
+impl BandLu {
+    fn at(r: usize, c: usize) -> usize {
+        r * WIDTH + (c + KL - r)
+    }
+
+    /// Factorises `Q(sigma) = sigma^2 I - sigma D - K`; `None` when it is singular.
+    fn new(jac: &JacobianBlocks, sigma: c64) -> Option<Self> {
+        let n = jac.nodes();
+        let rows = 3 * n;
+        let mut ab = vec![c64::new(0.0, 0.0); rows * WIDTH];
+        for i in 0..n {
+            for a in 0..3 {
+                let r = 3 * i + a;
+                for c in 0..3 {
+                    let identity = if a == c { sigma * sigma } else { c64::new(0.0, 0.0) };
+                    ab[Self::at(r, 3 * i + c)] = identity - sigma * jac.d[i][(a, c)] - jac.k_diag[i][(a, c)];
+                    if i > 0 {
+                        ab[Self::at(r, 3 * (i - 1) + c)] = c64::new(-jac.k_below[i - 1][(a, c)], 0.0);
+                    }
+                    if i + 1 < n {
+                        ab[Self::at(r, 3 * (i + 1) + c)] = c64::new(-jac.k_above[i][(a, c)], 0.0);
+                    }
+                }
+            }
+        }
+        let mut pivots = vec![0; rows];
+        for j in 0..rows {
+            let last = (j + KL).min(rows - 1);
+            let p = (j..=last).max_by(|&x, &y| ab[Self::at(x, j)].norm().total_cmp(&ab[Self::at(y, j)].norm())).unwrap_or(j);
+            let pivot = ab[Self::at(p, j)];
+            if pivot.norm() == 0.0 || !pivot.norm().is_finite() {
+                return None;
+            }
+            let right = (j + KL + KU).min(rows - 1);
+            if p != j {
+                for c in j..=right {
+                    ab.swap(Self::at(j, c), Self::at(p, c));
+                }
+            }
+            pivots[j] = p;
+            let inv = c64::new(1.0, 0.0) / ab[Self::at(j, j)];
+            for r in j + 1..=last {
+                let l = ab[Self::at(r, j)] * inv;
+                ab[Self::at(r, j)] = l;
+                if l != c64::new(0.0, 0.0) {
+                    for c in j + 1..=right {
+                        let u = ab[Self::at(j, c)];
+                        ab[Self::at(r, c)] -= l * u;
+                    }
+                }
+            }
+        }
+        Some(BandLu { rows, ab, pivots })
+    }
+
+    /// Overwrites `b` with `Q(sigma)^-1 b`.
+    fn solve(&self, b: &mut [c64]) {
+        let rows = self.rows;
+        for j in 0..rows {
+            b.swap(j, self.pivots[j]);
+            let bj = b[j];
+            for r in j + 1..=(j + KL).min(rows - 1) {
+                b[r] -= self.ab[Self::at(r, j)] * bj;
+            }
+        }
+        for j in (0..rows).rev() {
+            let mut s = b[j];
+            for c in j + 1..=(j + KL + KU).min(rows - 1) {
+                s -= self.ab[Self::at(j, c)] * b[c];
+            }
+            b[j] = s / self.ab[Self::at(j, j)];
+        }
+    }
+}
+
+/// How much farther from the shift than the nearest Ritz value a Ritz value may be and
+/// still count.
+const REACH: f64 = 100.0;
+
+/// Arnoldi steps of the run that refines the final eigenvalue.
+const REFINE_STEPS: usize = 8;
+
+/// How many neighbours on each side along the axis an eigenvalue needs with smaller real
+/// parts to be taken as the largest near it: near the upper edge of the spectrum the real
+/// parts alternate, and the largest is often two below the top.
+const NEIGHBOURS: usize = 3;
+
+/// An eigenvalue of `J` found near a shift, and the bound on its error (1/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ritz {
+    /// The eigenvalue.
+    pub lambda: c64,
+    /// Bound on `|lambda - exact|` from the Arnoldi residual.
+    pub error: f64,
+}
+
+/// What one shift found: the eigenvalues in the disk about `sigma` where every Ritz value
+/// converged.
+struct Found {
+    ritz: Vec<Ritz>,
+    /// The two Ritz values nearest the shift, converged or not.
+    nearest: Option<(c64, Option<c64>)>,
+    /// Radius of that disk: the distance of the nearest Ritz value that has not
+    /// converged (infinite when all have).
+    radius: f64,
+}
+
+fn norm(a: &[c64]) -> f64 {
+    a.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt()
+}
+
+/// A fixed, well-spread start vector (a start vector orthogonal to an eigenvector would
+/// never find it; one that is the same on every call keeps results reproducible).
+fn start_vector(len: usize) -> Vec<c64> {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    (0..len).map(|_| c64::new(next(), next())).collect()
+}
+
+/// Arnoldi's method with `steps` steps on `(J - sigma I)^-1`, in the state scaled to
+/// `(x, xdot / scale)` so that an eigenvector `(u, lambda u)` near the shift has parts of
+/// comparable size. `None` when `Q(sigma)` is singular (`sigma` is an eigenvalue).
+fn shift_invert(jac: &JacobianBlocks, sigma: c64, steps: usize, tolerance: f64) -> Result<Option<Found>> {
+    let Some(lu) = BandLu::new(jac, sigma) else { return Ok(None) };
+    let n = jac.nodes();
+    let dim = 6 * n;
+    let steps = steps.min(dim);
+    let scale = sigma.norm().max(1.0);
+    let apply = |v: &[c64]| -> Vec<c64> {
+        let (a, b) = v.split_at(3 * n);
+        let mut x = vec![c64::new(0.0, 0.0); 3 * n];
+        for i in 0..n {
+            let d = &jac.d[i];
+            for r in 0..3 {
+                let mut s = -sigma * a[3 * i + r] - b[3 * i + r] * scale;
+                for c in 0..3 {
+                    s += a[3 * i + c] * d[(r, c)];
+                }
+                x[3 * i + r] = s;
+            }
+        }
+        lu.solve(&mut x);
+        let y: Vec<c64> = (0..3 * n).map(|k| (a[k] + sigma * x[k]) / scale).collect();
+        x.extend(y);
+        x
+    };
+    let mut basis = Mat::<c64>::zeros(dim, steps + 1);
+    let v0 = start_vector(dim);
+    let nv = norm(&v0);
+    for (k, x) in v0.iter().enumerate() {
+        basis[(k, 0)] = x / nv;
+    }
+    let mut h = vec![vec![c64::new(0.0, 0.0); steps]; steps + 1];
+    let mut m = steps;
+    for j in 0..steps {
+        let x = apply(basis.col_as_slice(j));
+        let mut w = Col::<c64>::from_fn(dim, |k| x[k]);
+        let before = w.norm_l2();
+        // Classical Gram-Schmidt as matrix-vector products, repeated when it cancelled
+        // much (Daniel, Gragg, Kaufman & Stewart 1976: twice is enough; once is when the
+        // norm kept more than 1/sqrt(2)).
+        let mut after = before;
+        for _ in 0..2 {
+            let v = basis.as_ref().subcols(0, j + 1);
+            let c: Col<c64> = v.adjoint() * &w;
+            w -= v * &c;
+            for i in 0..=j {
+                h[i][j] += c[i];
+            }
+            let kept = w.norm_l2();
+            let enough = kept > std::f64::consts::FRAC_1_SQRT_2 * after;
+            after = kept;
+            if enough {
+                break;
+            }
+        }
+        if !after.is_finite() {
+            return Err(Error::NotConverged(format!("shift-invert Arnoldi at sigma = {sigma}: the basis is not finite")));
+        }
+        h[j + 1][j] = c64::new(after, 0.0);
+        // An invariant subspace: its eigenvalues are exact.
+        if after <= 1e-14 * before {
+            m = j + 1;
+            break;
+        }
+        let inv = 1.0 / after;
+        for k in 0..dim {
+            basis[(k, j + 1)] = w[k] * inv;
+        }
+    }
+    let hm = Mat::<c64>::from_fn(m, m, |i, j| h[i][j]);
+    let eig = hm.eigen().map_err(|e| Error::NotConverged(format!("Ritz values at sigma = {sigma}: {e:?}")))?;
+    let (u, s) = (eig.U(), eig.S().column_vector());
+    let beta = if m < steps || m == dim { 0.0 } else { h[m][m - 1].norm() };
+    let mut ritz: Vec<(f64, Ritz, bool)> = (0..m)
+        .filter_map(|k| {
+            let theta = s[k];
+            if theta.norm() == 0.0 {
+                return None;
+            }
+            let y = u.col(k);
+            let ny = (0..m).map(|i| y[i].norm_sqr()).sum::<f64>().sqrt();
+            let residual = beta * y[m - 1].norm() / ny;
+            let lambda = sigma + c64::new(1.0, 0.0) / theta;
+            let error = residual / theta.norm_sqr();
+            Some(((lambda - sigma).norm(), Ritz { lambda, error }, error <= tolerance * (1.0 + lambda.norm())))
+        })
+        .collect();
+    ritz.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The residual estimate misses the round-off of the solves, about
+    // `eps cond(Q(sigma))` of the operator, which for `|theta|` far below the largest
+    // swamps `lambda = sigma + 1 / theta`: only Ritz values within `REACH` times the
+    // nearest one's distance count.
+    let reach = ritz.first().map_or(0.0, |r| REACH * r.0);
+    let good = ritz.iter().take_while(|r| r.2 && r.0 <= reach).count();
+    let radius = ritz.get(good).map_or(f64::INFINITY, |r| r.0);
+    Ok(Some(Found { ritz: ritz[..good].iter().map(|r| r.1).collect(), nearest: ritz.first().map(|r| (r.1.lambda, ritz.get(1).map(|q| q.1.lambda))), radius }))
+}
+
+/// How [`lambda_max`] searches the spectrum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Search {
+    /// Arnoldi steps of the shift at the origin, doubled up to `max_origin_steps` while
+    /// an unstable configuration's `lambda_max` is not certain (and once for a
+    /// statically unstable one).
+    pub origin_steps: usize,
+    /// Most Arnoldi steps at the origin.
+    pub max_origin_steps: usize,
+    /// Arnoldi steps of each shift along the imaginary axis.
+    pub axis_steps: usize,
+    /// Arnoldi steps of the shift at the upper edge of the spectrum, where the
+    /// eigenvalues crowd together.
+    pub edge_steps: usize,
+    /// Relative error accepted in an eigenvalue, over `1 + |lambda|`.
+    pub tolerance: f64,
+    /// A climb stops where the best neighbour is better by no more than this, 1/s: the
+    /// real parts along the band are that flat there.
+    pub flat: f64,
+}
+
+impl Default for Search {
+    fn default() -> Self {
+        Search { origin_steps: 24, max_origin_steps: 96, axis_steps: 16, edge_steps: 32, tolerance: 1e-13, flat: 1e-7 }
+    }
+}
+
+/// The result of [`lambda_max`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rightmost {
+    /// Largest real part found, 1/s.
+    pub lambda_max: f64,
+    /// The eigenvalue with that real part.
+    pub eigenvalue: c64,
+    /// Shifts (banded factorisations and Arnoldi runs) it took.
+    pub shifts: usize,
+    /// Whether the climb ended at an eigenvalue whose neighbours along the axis on both
+    /// sides were found and have smaller real parts (or at the upper edge of the spectrum),
+    /// or the whole spectrum was found; for an unstable configuration, whether the bound
+    /// on the eigenvalues outside the origin's disk certifies it.
+    pub confirmed: bool,
+    /// The number of statically unstable directions ([`static_index`]).
+    pub static_index: Option<usize>,
+}
+
+/// The symmetric part of `K`, `K_s = (K + K^T) / 2`, by blocks: its diagonal and
+/// subdiagonal blocks.
+fn symmetric_stiffness(jac: &JacobianBlocks) -> (Vec<Matrix3<f64>>, Vec<Matrix3<f64>>) {
+    let diag = jac.k_diag.iter().map(|k| (k + k.transpose()) * 0.5).collect();
+    let sub = jac.k_below.iter().zip(&jac.k_above).map(|(b, a)| (b + a.transpose()) * 0.5).collect();
+    (diag, sub)
+}
+
+/// The number of eigenvalues of `K_s` above `mu`, by Sylvester's law of inertia: the
+/// block `L D L^T` factorisation of `K_s - mu I` (`O(n)`) has as many positive eigenvalues
+/// in its diagonal blocks `D_i` as `K_s - mu I` has. `None` when a block is singular.
+fn count_above(stiffness: &(Vec<Matrix3<f64>>, Vec<Matrix3<f64>>), mu: f64) -> Option<usize> {
+    let (diag, sub) = stiffness;
+    let mut count = 0;
+    let mut prev: Option<Matrix3<f64>> = None;
+    for (i, a) in diag.iter().enumerate() {
+        let mut d = a - Matrix3::identity() * mu;
+        if let Some(inv) = prev {
+            let b = &sub[i - 1];
+            d -= b * inv * b.transpose();
+        }
+        let eig = d.symmetric_eigenvalues();
+        let scale = d.amax();
+        if eig.iter().any(|e| e.abs() <= 1e-14 * scale) {
+            return None;
+        }
+        count += eig.iter().filter(|&&e| e > 0.0).count();
+        prev = Some(d.try_inverse()?);
+    }
+    Some(count)
+}
+
+/// The static part of stability: how many independent directions the equilibrium is
+/// statically unstable in (the positive eigenvalues of `K_s`, the potential's
+/// negative curvatures). By the Kelvin-Tait-Chetaev theorem (Zajac, "The Kelvin-Tait-
+/// Chetaev theorem and extensions", *J. Astronaut. Sci.* 11, 1964), with dissipation in
+/// every direction and no circulatory force an equilibrium is asymptotically stable
+/// exactly when this is zero; the air's circulatory part (the skew part of `K`) is small,
+/// so it decides the verdict except near the stability boundary.
+pub fn static_index(jac: &JacobianBlocks) -> Option<usize> {
+    let ks = symmetric_stiffness(jac);
+    // Nudge off a singular block (an eigenvalue of K_s at exactly zero).
+    [0.0, 1e-9, -1e-9].iter().find_map(|&mu| count_above(&ks, mu))
+}
+
+/// A bound on the real part of every unstable eigenvalue with `|lambda| >= radius`.
+///
+/// With `u` a unit eigenvector, `lambda = u* D u + u* K u / lambda`, whose real part gives
+/// `Re lambda (1 - kappa / |lambda|^2) = delta + eta Im lambda / |lambda|^2`, where
+/// `delta = u* D_s u <= delta_max`, the largest eigenvalue of the symmetric part of `D`
+/// (block-diagonal, so the largest of its 3x3 blocks'), `kappa = u* K_s u <= kappa_max`,
+/// the largest eigenvalue of `K_s`, and `|eta| = |u* K_a u| <= |K_a|_inf`, the skew part
+/// of `K`. For `radius^2 > kappa_max` it gives
+/// `Re lambda <= (delta_max + |K_a| / radius) / (1 - kappa_max / radius^2)`. Returns
+/// infinity where `radius` is too small for that.
+fn outside_bound(jac: &JacobianBlocks, radius: f64) -> f64 {
+    if !radius.is_finite() {
+        return f64::NEG_INFINITY;
+    }
+    let n = jac.nodes();
+    let delta = jac.d.iter().map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().max()).fold(f64::NEG_INFINITY, f64::max);
+    let skew = |i: usize, a: usize| -> f64 {
+        let row = |m: &Matrix3<f64>, t: &Matrix3<f64>| (0..3).map(|c| 0.5 * (m[(a, c)] - t[(c, a)]).abs()).sum::<f64>();
+        let mut s = row(&jac.k_diag[i], &jac.k_diag[i]);
+        if i > 0 {
+            s += row(&jac.k_below[i - 1], &jac.k_above[i - 1]);
+        }
+        if i + 1 < n {
+            s += row(&jac.k_above[i], &jac.k_below[i]);
+        }
+        s
+    };
+    let eta = (0..n).flat_map(|i| (0..3).map(move |a| (i, a))).map(|(i, a)| skew(i, a)).fold(0.0, f64::max);
+    // The smallest of a few levels above which K_s has no eigenvalue bounds kappa_max.
+    let ks = symmetric_stiffness(jac);
+    let r2 = radius * radius;
+    let Some(kappa) = [0.0, r2 / 16.0, r2 / 4.0, r2 / 2.0].into_iter().find(|&mu| count_above(&ks, mu) == Some(0)) else {
+        return f64::INFINITY;
+    };
+    (delta + eta / radius).max(0.0) / (1.0 - kappa / r2)
+}
+
+/// A bound on the moduli of the eigenvalues: `|lambda|^2 <= |lambda| |D| + |K|` in the
+/// infinity norm.
+fn spectral_bound(jac: &JacobianBlocks) -> f64 {
+    let n = jac.nodes();
+    let row = |b: &Matrix3<f64>, a: usize| (0..3).map(|c| b[(a, c)].abs()).sum::<f64>();
+    let (mut k, mut d) = (0.0f64, 0.0f64);
+    for i in 0..n {
+        for a in 0..3 {
+            let mut s = row(&jac.k_diag[i], a);
+            if i > 0 {
+                s += row(&jac.k_below[i - 1], a);
+            }
+            if i + 1 < n {
+                s += row(&jac.k_above[i], a);
+            }
+            k = k.max(s);
+            d = d.max(row(&jac.d[i], a));
+        }
+    }
+    0.5 * (d + (d * d + 4.0 * k).sqrt())
+}
+
+/// `lambda_max`, the largest real part of the eigenvalues of the Jacobian, by shift-invert
+/// Arnoldi at the origin and along the imaginary axis (see the module documentation).
+///
+/// Along the axis, the eigenvalues one shift finds are neighbours: no eigenvalue lies
+/// between them (they fill the disk where every Ritz value converged, and the fast modes
+/// lie within `1e-2` 1/s of the axis, far closer than their spacing).
+///
+/// ```
+/// use rotchain::dynamics::{lambda_max, Air, LumpedModel};
+/// use rotchain::spectrum::{self, Search};
+/// use rotchain::Chain;
+/// let model = LumpedModel::new(Chain::default(), 40, rotchain::lumped::PAPER_STIFFNESS, Some(Air::default())).unwrap();
+/// let p = model.chain.point(3.0, 2.0, 0.3).unwrap();
+/// let jac = model.blocks_from(&model.equilibrium(&p).unwrap(), &p).unwrap();
+/// let fast = spectrum::lambda_max(&jac, &Search::default()).unwrap();
+/// assert!((fast.lambda_max - lambda_max(&jac.dense()).unwrap()).abs() < 1e-6);
+/// ```
+pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
+    let mut runs: Vec<(f64, Vec<c64>)> = Vec::new();
+    let (mut shifts, mut placing) = (0, 0);
+    // The eigenvalues in the disk of a shift at `sigma`, upper half-plane, by increasing
+    // frequency, kept with the shift's frequency, and the disk's radius. A shift on an eigenvalue is nudged;
+    // where the disk holds no converged eigenvalue, the shift moves to the nearest Ritz
+    // value, which then converges fast (as in Rayleigh quotient iteration).
+    let mut run = |sigma: c64, steps: usize, runs: &mut Vec<(f64, Vec<c64>)>| -> Result<Option<(usize, f64)>> {
+        let mut s = sigma;
+        for _ in 0..4 {
+            shifts += 1;
+            match shift_invert(jac, s, steps, search.tolerance)? {
+                None => s += c64::new(1e-6 * (1.0 + s.norm()), 1e-6 * (1.0 + s.norm())),
+                Some(found) if found.ritz.is_empty() => match found.nearest {
+                    // Near it, not on it (see the climb below): off by half the gap to
+                    // the next Ritz value, the local spacing of the spectrum.
+                    Some((z, next)) => s = c64::new(0.5 * next.map_or((z - s).norm(), |y| (y - z).norm()), z.im.abs()),
+                    None => return Ok(None),
+                },
+                Some(found) => {
+                    let mut up: Vec<c64> = found.ritz.iter().map(|r| r.lambda).filter(|z| z.im >= -1e-9 * (1.0 + z.norm())).collect();
+                    up.sort_by(|a, b| a.im.total_cmp(&b.im));
+                    if up.is_empty() {
+                        return Ok(None);
+                    }
+                    runs.push((s.im, up));
+                    return Ok(Some((runs.len() - 1, found.radius)));
+                }
+            }
+        }
+        Ok(None)
+    };
+    let best_of = |runs: &[(f64, Vec<c64>)]| runs.iter().flat_map(|r| r.1.iter().copied()).max_by(|a, b| a.re.total_cmp(&b.re));
+    // The origin: every unstable eigenvalue is there. Its disk holds lambda_max when the
+    // best eigenvalue in it beats the bound on all unstable ones outside it. A statically
+    // unstable configuration (Kelvin-Tait-Chetaev) whose unstable eigenvalue is not yet
+    // certain gets a longer Arnoldi run.
+    let index = static_index(jac);
+    let mut steps = search.origin_steps;
+    let mut confirmed = false;
+    loop {
+        runs.clear();
+        let radius = run(c64::new(0.0, 0.0), steps, &mut runs)?.map_or(0.0, |r| r.1);
+        let best = best_of(&runs).map_or(f64::NEG_INFINITY, |b| b.re);
+        if radius.is_infinite() && steps >= 6 * jac.nodes() || best > 0.0 && best > outside_bound(jac, radius) {
+            confirmed = true;
+            break;
+        }
+        // Worth a longer run: an unstable eigenvalue not yet certain to be the largest, or
+        // (once) a statically unstable configuration with none found yet.
+        let worth = best > 0.0 || index != Some(0) && steps < 2 * search.origin_steps;
+        if !worth || steps >= search.max_origin_steps.min(6 * jac.nodes()) {
+            break;
+        }
+        steps *= 2;
+    }
+    if !confirmed {
+        // The upper edge of the spectrum: a short run at the spectral bound places the
+        // top eigenvalue, then a long one there finds those below it.
+        let top = spectral_bound(jac);
+        let same = |a: c64, b: c64| (a - b).norm() <= 1e-6 * (1.0 + a.norm());
+        placing += 1;
+        if let Some(found) = shift_invert(jac, c64::new(0.0, top), search.axis_steps, search.tolerance)? {
+            if let Some((z, next)) = found.nearest {
+                let gap = next.map_or((z - c64::new(0.0, top)).norm(), |y| (y - z).norm());
+                run(c64::new(0.5 * gap, z.im.abs()), search.edge_steps, &mut runs)?;
+            }
+        }
+        // Climb from the best eigenvalue so far: it is the largest near it once a disk
+        // holds NEIGHBOURS of its neighbours on each side, all smaller (or better by no
+        // more than `flat`), or NEIGHBOURS twice over below it at the spectrum's upper
+        // edge. Otherwise shift near it, off it by half the gap to its nearest known
+        // neighbour (on it, its `theta` would dwarf theirs and round-off hide them), and
+        // move to the best there.
+        let settled = |runs: &[(f64, Vec<c64>)], b: c64| {
+            runs.iter().any(|(_, up)| {
+                up.iter().position(|&z| same(z, b)).is_some_and(|k| {
+                    let above = up.len() - 1 - k;
+                    up.iter().all(|z| z.re <= b.re + search.flat) && k >= NEIGHBOURS && (above >= NEIGHBOURS || above == 0 && k >= 2 * NEIGHBOURS)
+                })
+            })
+        };
+        let mut steps = search.axis_steps;
+        let mut b = best_of(&runs).unwrap_or_default();
+        for _ in 0..2 * jac.nodes() {
+            if settled(&runs, b) {
+                confirmed = true;
+                break;
+            }
+            let gap = runs.iter().flat_map(|r| r.1.iter()).map(|z| (z - b).norm()).filter(|&d| d > 1e-6 * (1.0 + b.norm())).fold(top / jac.nodes() as f64, f64::min);
+            let Some((i, _)) = run(c64::new(0.5 * gap, b.im), steps, &mut runs)? else { break };
+            let next = runs[i].1.iter().copied().max_by(|x, y| x.re.total_cmp(&y.re)).unwrap_or(b);
+            if next.re > b.re + search.flat {
+                (b, steps) = (next, search.axis_steps);
+            } else if !settled(&runs, b) {
+                if steps >= search.edge_steps {
+                    break;
+                }
+                steps *= 2;
+            }
+        }
+    }
+    let mut eigenvalue = best_of(&runs).ok_or_else(|| Error::NotConverged("shift-invert Arnoldi found no eigenvalue".into()))?;
+    // Refine it with a shift close by. Found far from its shift, an eigenvalue carries the
+    // round-off of the solves, `eps cond(Q(sigma))` relative to the largest `theta`, which
+    // the residual estimate does not see (at the origin `cond(Q(0)) = cond(K)`, 1e10 at
+    // 20 links: 5e-6 1/s on an eigenvalue 19 1/s out). Close by, that error shrinks with
+    // the distance.
+    let near = 1e-3 * (1.0 + eigenvalue.norm());
+    placing += 1;
+    if let Some(found) = shift_invert(jac, eigenvalue + c64::new(near, near), REFINE_STEPS, search.tolerance)? {
+        if let Some(r) = found.ritz.iter().min_by(|a, b| (a.lambda - eigenvalue).norm().total_cmp(&(b.lambda - eigenvalue).norm())) {
+            if (r.lambda - eigenvalue).norm() < 10.0 * near {
+                eigenvalue = c64::new(r.lambda.re, r.lambda.im.abs());
+            }
+        }
+    }
+    Ok(Rightmost { lambda_max: eigenvalue.re, eigenvalue, shifts: shifts + placing, confirmed, static_index: index })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::Chain;
+    use crate::dynamics::{self, Air, LumpedModel};
+    use crate::lumped::PAPER_STIFFNESS;
+
+    fn model(links: usize) -> LumpedModel {
+        LumpedModel::new(Chain::default(), links, PAPER_STIFFNESS, Some(Air::default())).unwrap()
+    }
+
+    #[test]
+    fn banded_lu_solves_the_pencil() {
+        let m = model(12);
+        let p = m.chain.point(17.0, 0.3, 0.4).unwrap();
+        let jac = m.blocks_from(&m.equilibrium(&p).unwrap(), &p).unwrap();
+        let dense = jac.dense();
+        let n = jac.nodes();
+        for sigma in [c64::new(0.0, 0.0), c64::new(0.3, 40.0), c64::new(0.0, 2e5)] {
+            let lu = BandLu::new(&jac, sigma).unwrap();
+            let b = start_vector(3 * n);
+            let mut x = b.clone();
+            lu.solve(&mut x);
+            // Q(sigma) x = sigma^2 x - sigma D x - K x, from the dense Jacobian's lower half.
+            let mut worst = 0.0f64;
+            for r in 0..3 * n {
+                let mut q = sigma * sigma * x[r];
+                for c in 0..3 * n {
+                    q -= x[c] * dense[(3 * n + r, c)] + sigma * x[c] * dense[(3 * n + r, 3 * n + c)];
+                }
+                worst = worst.max((q - b[r]).norm());
+            }
+            assert!(worst < 1e-9, "sigma {sigma}: residual {worst}");
+        }
+    }
+
+    /// Cube points from a fixed sequence, uniform over the paper's cube.
+    fn points(count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
+        let mut state = seed;
+        let mut u = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..count).map(|_| (1.0 + 39.0 * u(), 21.0 * u(), 0.01 + 0.989 * u())).collect()
+    }
+
+    fn blocks(m: &LumpedModel, (l, t, c): (f64, f64, f64)) -> Option<JacobianBlocks> {
+        let p = m.chain.point(l, t, c).ok()?;
+        m.blocks_from(&m.equilibrium(&p).ok()?, &p).ok()
+    }
+
+    #[test]
+    fn agrees_with_the_dense_eigenvalues_over_the_cube() {
+        // The closing note's large sample is `cargo bench --bench agreement`; this one is
+        // small enough for every test run.
+        for (links, count) in [(10, 60), (20, 60), (40, 30), (80, 10)] {
+            let m = model(links);
+            let (mut stable, mut unstable) = (0, 0);
+            for q in points(count, 7 + links as u64) {
+                let Some(jac) = blocks(&m, q) else { continue };
+                let dense = dynamics::lambda_max(&jac.dense()).unwrap();
+                let fast = lambda_max(&jac, &Search::default()).unwrap();
+                assert!((fast.lambda_max - dense).abs() <= 1e-6, "N = {links} at {q:?}: {} vs dense {dense}", fast.lambda_max);
+                if dense > 0.0 {
+                    unstable += 1;
+                    assert!(fast.confirmed, "N = {links} at {q:?}: unstable but not certified");
+                } else {
+                    stable += 1;
+                }
+            }
+            assert!(stable >= count / 5 && unstable >= count / 5, "N = {links}: {stable} stable, {unstable} unstable");
+        }
+    }
+
+    #[test]
+    fn static_index_counts_the_positive_eigenvalues_of_the_symmetric_stiffness() {
+        let m = model(20);
+        let mut seen = std::collections::BTreeSet::new();
+        for q in points(12, 99) {
+            let Some(jac) = blocks(&m, q) else { continue };
+            let dense = jac.dense();
+            let dim = 3 * jac.nodes();
+            let ks = Mat::<f64>::from_fn(dim, dim, |i, j| 0.5 * (dense[(dim + i, j)] + dense[(dim + j, i)]));
+            let ev = ks.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+            let positive = ev.iter().filter(|&&e| e > 0.0).count();
+            assert_eq!(static_index(&jac), Some(positive), "at {q:?}");
+            seen.insert(positive);
+        }
+        assert!(seen.len() > 1 && seen.contains(&0), "indices seen: {seen:?}");
+    }
+
+    #[test]
+    fn no_eigenvalue_outside_the_disk_beats_the_bound() {
+        let m = model(10);
+        for q in [(17.0, 0.3, 0.4), (21.0, 19.96, 0.153), (3.0, 2.0, 0.3), (33.4, 1.32, 0.826)] {
+            let jac = blocks(&m, q).unwrap();
+            let ev = dynamics::eigenvalues(&jac.dense()).unwrap();
+            for radius in [20.0, 50.0, 200.0, 1e4] {
+                let bound = outside_bound(&jac, radius);
+                for &(re, im) in ev.iter().filter(|z| z.0.hypot(z.1) >= radius) {
+                    assert!(re <= bound, "at {q:?}, radius {radius}: {re} + {im}i above the bound {bound}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn agrees_with_the_dense_eigenvalues() {
+        for links in [10, 20, 40] {
+            let m = model(links);
+            for (l, t, c) in [(2.0, 14.14, 0.919), (33.4, 1.32, 0.826), (10.6, 16.14, 0.219), (11.7, 0.15, 0.649), (17.0, 0.3, 0.4), (21.0, 19.96, 0.153)] {
+                let p = m.chain.point(l, t, c).unwrap();
+                let jac = m.blocks_from(&m.equilibrium(&p).unwrap(), &p).unwrap();
+                let dense = dynamics::lambda_max(&jac.dense()).unwrap();
+                let fast = lambda_max(&jac, &Search::default()).unwrap();
+                assert!((fast.lambda_max - dense).abs() <= 1e-6, "N = {links} at ({l}, {t}, {c}): {} vs dense {dense} ({} shifts)", fast.lambda_max, fast.shifts);
+            }
+        }
+    }
+}
