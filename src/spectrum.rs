@@ -51,8 +51,7 @@
 //! Cost: one origin run (24 or 48 steps) for an unstable configuration; for a stable one
 //! also one placing run, one 32-step run at the edge, and usually one or two short climbs.
 //! Each run costs `O(n m^2)` for `m` steps, so a configuration costs `O(n)` against the
-//! dense `O(n^3)`. A spectrum with fewer eigenvalues than the origin's Arnoldi steps is
-//! found whole.
+//! dense `O(n^3)`.
 
 use crate::dynamics::JacobianBlocks;
 use crate::error::{Error, Result};
@@ -470,9 +469,10 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
     let mut runs: Vec<(f64, Vec<c64>)> = Vec::new();
     let (mut shifts, mut placing) = (0, 0);
     // The eigenvalues in the disk of a shift at `sigma`, upper half-plane, by increasing
-    // frequency, kept with the shift's frequency, and the disk's radius. A shift on an eigenvalue is nudged;
-    // where the disk holds no converged eigenvalue, the shift moves to the nearest Ritz
-    // value, which then converges fast (as in Rayleigh quotient iteration).
+    // frequency, kept with the shift's frequency; returns their index and the disk's
+    // radius. A shift on an eigenvalue is nudged; where the disk holds no converged
+    // eigenvalue, the shift moves to the nearest Ritz value, which then converges fast (as
+    // in Rayleigh quotient iteration).
     let mut run = |sigma: c64, steps: usize, runs: &mut Vec<(f64, Vec<c64>)>| -> Result<Option<(usize, f64)>> {
         let mut s = sigma;
         for _ in 0..4 {
@@ -510,7 +510,7 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
         runs.clear();
         let radius = run(c64::new(0.0, 0.0), steps, &mut runs)?.map_or(0.0, |r| r.1);
         let best = best_of(&runs).map_or(f64::NEG_INFINITY, |b| b.re);
-        if radius.is_infinite() && steps >= 6 * jac.nodes() || best > 0.0 && best > outside_bound(jac, radius) {
+        if best > 0.0 && best > outside_bound(jac, radius) {
             confirmed = true;
             break;
         }

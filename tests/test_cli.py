@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from rotchain.cli import main
 
@@ -81,8 +82,9 @@ def test_the_eigensolver_from_the_command_line(tmp_path, capsys):
         assert atlases[solver].metadata["eigensolver"] == solver
     dense, fast = atlases["dense"].lambda_max, atlases["structured"].lambda_max
     assert np.abs(dense - fast).max() < 1e-6 and (dense > 0).any() and (dense <= 0).any()
-    assert main([*args, "--eigensolver", "qr", "-o", str(tmp_path / "x.h5")]) == 2
-    assert "eigensolver" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*args, "--eigensolver", "qr", "-o", str(tmp_path / "x.h5")])
+    assert "--eigensolver: invalid choice: 'qr'" in capsys.readouterr().err
 
 
 def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):

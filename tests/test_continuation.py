@@ -6,15 +6,20 @@ import pytest
 import rotchain
 
 
+def signed(q):
+    """A configuration's controls with its signed radius, as the continuation takes them."""
+    return (q.r, q.omega, q.h)
+
+
 def test_reaches_the_configuration_the_path_leads_to(chain):
     a, b = chain.configuration(10.0, 2.0, 0.5), chain.configuration(11.0, 2.3, 0.55)
-    br = rotchain.follow(chain, a, [b.controls], model=rotchain.LumpedModel(chain))
+    br = rotchain.follow(chain, a, [signed(b)], model=rotchain.LumpedModel(chain))
     assert br.outcome == "reached" and br.t[0] == 0.0 and br.t[-1] == 1.0
     assert br.end == pytest.approx((11.0, 2.3, 0.55), rel=1e-8)
     # The controls along the branch are the interpolated ones.
-    r0, w0, h0 = a.controls
-    r1, w1, h1 = b.controls
-    assert np.allclose(np.abs(br.r), r0 + br.t * (r1 - r0), atol=1e-9)
+    r0, w0, h0 = signed(a)
+    r1, w1, h1 = signed(b)
+    assert np.allclose(br.r, r0 + br.t * (r1 - r0), atol=1e-9)
     assert np.allclose(br.omega, w0 + br.t * (w1 - w0), rtol=1e-12)
     assert np.allclose(br.h, h0 + br.t * (h1 - h0), atol=1e-9)
     assert br.lambda_max.shape == br.t.shape
@@ -43,7 +48,7 @@ def test_several_waypoints_and_a_taut_chain(chain):
 
 @pytest.mark.parametrize(
     "waypoints, name",
-    [([], "waypoints"), ([(0.01, 10.0)], "waypoints"), ([(-0.01, 10.0, 0.4)], "r"), ([(0.01, 0.0, 0.4)], "omega"), ([(0.01, 10.0, np.nan)], "h"), ("abc", "waypoints")],
+    [([], "waypoints"), ([(0.01, 10.0)], "waypoints"), ([(np.inf, 10.0, 0.4)], "r"), ([(0.01, 0.0, 0.4)], "omega"), ([(0.01, 10.0, np.nan)], "h"), ("abc", "waypoints")],
 )
 def test_bad_paths(chain, waypoints, name):
     with pytest.raises(ValueError, match=name):
@@ -64,8 +69,8 @@ def test_edge_checks_agree_with_following_each_edge(chain):
 
     model = rotchain.LumpedModel(chain, links=10)
     starts = [(10.0, 2.0, 0.5), (3.0, 2.0, 0.3), (5.0, 3.0, 0.4)]
-    targets = [chain.configuration(11.0, 2.3, 0.55).controls, (0.35, chain.configuration(3.0, 2.0, 0.3).omega, 0.494),
-               chain.configuration(5.5, 3.5, 0.5).controls]
+    targets = [signed(chain.configuration(11.0, 2.3, 0.55)), (0.35, chain.configuration(3.0, 2.0, 0.3).omega, 0.494),
+               signed(chain.configuration(5.5, 3.5, 0.5))]
     out = check_edges(model, starts, targets, threads=2)
     assert check_edges(model, starts, targets, threads=1)["max_lambda"].tolist() == out["max_lambda"].tolist()
     for i, (s, t) in enumerate(zip(starts, targets)):

@@ -7,7 +7,7 @@ import rotchain
 
 
 def hold(q, seconds):
-    return rotchain.Manipulator().time_parameterise([q.controls, q.controls], hold=[seconds, 0.0])
+    return rotchain.Manipulator().time_parameterise([(q.r, q.omega, q.h)] * 2, hold=[seconds, 0.0])
 
 
 def test_a_stable_rotation_is_kept(chain):
