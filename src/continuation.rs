@@ -218,7 +218,7 @@ pub struct EdgeCheck {
 }
 
 /// Follows each edge (from a configuration along the straight control segment to a target
-/// control `(|r|, omega, h)`) and evaluates `lambda_max` and the quasi-static gains along
+/// control `(r, omega, h)`, `r` signed) and evaluates `lambda_max` and the quasi-static gains along
 /// it; edges in parallel on the current rayon pool, each computed alone.
 ///
 /// The gains come from the linearised dynamics `e' = J e - Y'` of the deviation `e` from

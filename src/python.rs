@@ -250,7 +250,7 @@ impl PyChain {
     }
 
     /// Follows the branch through `(lbar, tbar, c)` along the control path through
-    /// `waypoints` (`(|r|, omega, h)` rows); `(t, Lbar, Tbar, c, outcome)`.
+    /// `waypoints` (`(r, omega, h)` rows, `r` signed); `(t, Lbar, Tbar, c, outcome)`.
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn follow(
         &self,
@@ -419,7 +419,7 @@ impl PyLumpedModel {
     }
 
     /// The planner's edge checks: from each `starts` row `(Lbar, Tbar, c)` along the straight
-    /// control segment to the `targets` row `(|r|, omega, h)`; a dict with `outcome` (list of
+    /// control segment to the `targets` row `(r, omega, h)` (`r` signed); a dict with `outcome` (list of
     /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`, `slowest`.
     #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, threads=None))]
     #[allow(clippy::too_many_arguments)]

@@ -72,7 +72,9 @@ class Plan:
     edge_lambda : list of float
         The largest ``lambda_max`` (1/s) along each leg between consecutive waypoints.
     trajectory : dict of numpy.ndarray or None
-        The timed controls ``t, r, omega, h`` (and their rates) that execute the plan.
+        The timed controls ``t, r, omega, h`` (and their rates) that execute the plan,
+        ``r`` signed in the start configuration's plane: where it changes sign, the robot
+        takes the top through the axis.
     graph : networkx.DiGraph or None
         The search graph; its edges carry ``weight`` and, once checked, ``valid`` and
         ``max_lambda``.

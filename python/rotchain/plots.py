@@ -177,7 +177,7 @@ def plan_controls(plan, path):
     plt = _pyplot()
     t = plan.trajectory
     fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
-    for ax, (key, scale, label) in zip(axes, (("r", 1e3, r"$|r|$ (mm)"), ("omega", 1.0, r"$\omega$ (rad/s)"), ("h", 1e3, r"$h$ (mm)"))):
+    for ax, (key, scale, label) in zip(axes, (("r", 1e3, r"$r$ (mm, signed)"), ("omega", 1.0, r"$\omega$ (rad/s)"), ("h", 1e3, r"$h$ (mm)"))):
         ax.plot(t["t"], t[key] * scale, lw=1.8)
         for name, tw in zip(_letters(len(t["waypoint_times"])), t["waypoint_times"]):
             ax.axvline(tw, color="0.7", lw=0.8)
