@@ -1,14 +1,17 @@
 //! Agreement of the structured `lambda_max` ([`rotchain::spectrum`]) with the dense
 //! eigenvalues over a random sample of the paper's cube, at N = 10, 20, 40, 80 links: the
 //! verdicts, the largest difference in `lambda_max`, and every point where they differ by
-//! more than 1e-6 1/s. Run with `cargo bench --bench agreement` (about 3 minutes on 2
-//! cores); `ROTCHAIN_AGREEMENT_POINTS` sets the sample size per N (default 2000).
+//! more than 1e-6 1/s; and the mean cost of each per point (both timed alike, one after
+//! the other on the same thread, two threads at once). Run with
+//! `cargo bench --bench agreement` (about 3 minutes on 2 cores); `ROTCHAIN_AGREEMENT_POINTS`
+//! sets the sample size per N (default 2000).
 
 use rayon::prelude::*;
 use rotchain::dynamics::{lambda_max, Air, LumpedModel};
 use rotchain::lumped::PAPER_STIFFNESS;
 use rotchain::spectrum::{self, Search};
 use rotchain::Chain;
+use std::time::Instant;
 
 /// Uniform points of the paper's cube `Lbar` 1-40, `Tbar` 0-21, `c` 0.01-0.999, from a
 /// fixed sequence.
@@ -25,16 +28,23 @@ fn points(count: usize, mut state: u64) -> Vec<[f64; 3]> {
 fn main() {
     let count = std::env::var("ROTCHAIN_AGREEMENT_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let chain = Chain::default();
-    println!("{:>4} {:>6} {:>7} {:>9} {:>10} {:>12} {:>11}", "N", "points", "stable", "verdicts", "agreement", "max |diff|", "uncertified");
+    println!(
+        "{:>4} {:>6} {:>7} {:>9} {:>10} {:>12} {:>11} {:>10} {:>14} {:>6}",
+        "N", "points", "stable", "verdicts", "agreement", "max |diff|", "uncertified", "dense ms", "structured ms", "ratio"
+    );
     for links in [10usize, 20, 40, 80] {
         let model = LumpedModel::new(chain, links, PAPER_STIFFNESS, Some(Air::default())).unwrap();
-        let rows: Vec<([f64; 3], f64, spectrum::Rightmost)> = points(count, 0x5EED + links as u64)
+        let rows: Vec<([f64; 3], f64, spectrum::Rightmost, [f64; 2])> = points(count, 0x5EED + links as u64)
             .into_par_iter()
             .filter_map(|q| {
                 let p = chain.point(q[0], q[1], q[2]).ok()?;
                 let jac = model.blocks_from(&model.equilibrium(&p).ok()?, &p).ok()?;
+                let start = Instant::now();
                 let dense = lambda_max(&jac.dense()).ok()?;
-                Some((q, dense, spectrum::lambda_max(&jac, &Search::default()).ok()?))
+                let middle = Instant::now();
+                let fast = spectrum::lambda_max(&jac, &Search::default()).ok()?;
+                let seconds = [(middle - start).as_secs_f64(), middle.elapsed().as_secs_f64()];
+                Some((q, dense, fast, seconds))
             })
             .collect();
         let n = rows.len();
@@ -42,8 +52,15 @@ fn main() {
         let same = rows.iter().filter(|r| (r.1 <= 0.0) == (r.2.lambda_max <= 0.0)).count();
         let worst = rows.iter().map(|r| (r.1 - r.2.lambda_max).abs()).fold(0.0, f64::max);
         let uncertified = rows.iter().filter(|r| !r.2.confirmed).count();
-        println!("{links:>4} {n:>6} {stable:>7} {same:>9} {:>9.3}% {worst:>12.2e} {uncertified:>11}", 100.0 * same as f64 / n as f64);
-        for (q, dense, fast) in rows.iter().filter(|r| (r.1 - r.2.lambda_max).abs() > 1e-6 || (r.1 <= 0.0) != (r.2.lambda_max <= 0.0)) {
+        let (td, ts) = (rows.iter().map(|r| r.3[0]).sum::<f64>(), rows.iter().map(|r| r.3[1]).sum::<f64>());
+        println!(
+            "{links:>4} {n:>6} {stable:>7} {same:>9} {:>9.3}% {worst:>12.2e} {uncertified:>11} {:>10.3} {:>14.3} {:>6.1}",
+            100.0 * same as f64 / n as f64,
+            1e3 * td / n as f64,
+            1e3 * ts / n as f64,
+            td / ts
+        );
+        for (q, dense, fast, _) in rows.iter().filter(|r| (r.1 - r.2.lambda_max).abs() > 1e-6 || (r.1 <= 0.0) != (r.2.lambda_max <= 0.0)) {
             println!("     differs at (Lbar, Tbar, c) = ({}, {}, {}): dense {dense:.8e}, structured {:.8e} at {:.4e}", q[0], q[1], q[2], fast.lambda_max, fast.eigenvalue);
         }
     }

@@ -48,7 +48,8 @@
 //! statically unstable directions are stable under the air's lift. It serves to lengthen
 //! the origin's Arnoldi run where an unstable eigenvalue may hide.
 //!
-//! Cost: one origin run (24 or 48 steps) for an unstable configuration; for a stable one
+//! Cost: one origin run (24 or 48 steps, in real arithmetic: the shift is real) for an
+//! unstable configuration; for a stable one
 //! also one placing run, one 32-step run at the edge, and usually one or two short climbs.
 //! Each run costs `O(n m^2)` for `m` steps, so a configuration costs `O(n)` against the
 //! dense `O(n^3)`.
@@ -67,35 +68,89 @@ const KU: usize = 5;
 /// fill-in of partial pivoting.
 const WIDTH: usize = 2 * KL + KU + 1;
 
+/// The field a shift-invert run works in: the reals for a real shift (the origin), where
+/// every vector stays real at a quarter of the complex cost, the complex numbers otherwise.
+trait Scalar:
+    faer::traits::ComplexField<Real = f64>
+    + Copy
+    + PartialEq
+    + std::fmt::Display
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Mul<f64, Output = Self>
+    + std::ops::Div<f64, Output = Self>
+    + std::ops::AddAssign
+    + std::ops::SubAssign
+{
+    fn of(x: f64) -> Self;
+    fn modulus(self) -> f64;
+    fn widen(self) -> c64;
+    /// One entry of the start vector from two numbers of a sequence.
+    fn pick(a: f64, b: f64) -> Self;
+}
+
+impl Scalar for f64 {
+    fn of(x: f64) -> Self {
+        x
+    }
+    fn modulus(self) -> f64 {
+        self.abs()
+    }
+    fn widen(self) -> c64 {
+        c64::new(self, 0.0)
+    }
+    fn pick(a: f64, _: f64) -> Self {
+        a
+    }
+}
+
+impl Scalar for c64 {
+    fn of(x: f64) -> Self {
+        c64::new(x, 0.0)
+    }
+    fn modulus(self) -> f64 {
+        self.norm()
+    }
+    fn widen(self) -> c64 {
+        self
+    }
+    fn pick(a: f64, b: f64) -> Self {
+        c64::new(a, b)
+    }
+}
+
 /// The LU factorisation with partial pivoting of the banded `Q(sigma)` (LAPACK's `zgbtrf`
 /// scheme, row-wise).
-struct BandLu {
+struct BandLu<T> {
     rows: usize,
-    ab: Vec<c64>,
+    ab: Vec<T>,
     pivots: Vec<usize>,
 }
 
-impl BandLu {
-    fn at(r: usize, c: usize) -> usize {
-        r * WIDTH + (c + KL - r)
-    }
+fn at(r: usize, c: usize) -> usize {
+    r * WIDTH + (c + KL - r)
+}
 
+impl<T: Scalar> BandLu<T> {
     /// Factorises `Q(sigma) = sigma^2 I - sigma D - K`; `None` when it is singular.
-    fn new(jac: &JacobianBlocks, sigma: c64) -> Option<Self> {
+    fn new(jac: &JacobianBlocks, sigma: T) -> Option<Self> {
         let n = jac.nodes();
         let rows = 3 * n;
-        let mut ab = vec![c64::new(0.0, 0.0); rows * WIDTH];
+        let zero = T::of(0.0);
+        let mut ab = vec![zero; rows * WIDTH];
         for i in 0..n {
             for a in 0..3 {
                 let r = 3 * i + a;
                 for c in 0..3 {
-                    let identity = if a == c { sigma * sigma } else { c64::new(0.0, 0.0) };
-                    ab[Self::at(r, 3 * i + c)] = identity - sigma * jac.d[i][(a, c)] - jac.k_diag[i][(a, c)];
+                    let identity = if a == c { sigma * sigma } else { zero };
+                    ab[at(r, 3 * i + c)] = identity - sigma * jac.d[i][(a, c)] - T::of(jac.k_diag[i][(a, c)]);
                     if i > 0 {
-                        ab[Self::at(r, 3 * (i - 1) + c)] = c64::new(-jac.k_below[i - 1][(a, c)], 0.0);
+                        ab[at(r, 3 * (i - 1) + c)] = T::of(-jac.k_below[i - 1][(a, c)]);
                     }
                     if i + 1 < n {
-                        ab[Self::at(r, 3 * (i + 1) + c)] = c64::new(-jac.k_above[i][(a, c)], 0.0);
+                        ab[at(r, 3 * (i + 1) + c)] = T::of(-jac.k_above[i][(a, c)]);
                     }
                 }
             }
@@ -103,26 +158,26 @@ impl BandLu {
         let mut pivots = vec![0; rows];
         for j in 0..rows {
             let last = (j + KL).min(rows - 1);
-            let p = (j..=last).max_by(|&x, &y| ab[Self::at(x, j)].norm().total_cmp(&ab[Self::at(y, j)].norm())).unwrap_or(j);
-            let pivot = ab[Self::at(p, j)];
-            if pivot.norm() == 0.0 || !pivot.norm().is_finite() {
+            let p = (j..=last).max_by(|&x, &y| ab[at(x, j)].modulus().total_cmp(&ab[at(y, j)].modulus())).unwrap_or(j);
+            let pivot = ab[at(p, j)].modulus();
+            if pivot == 0.0 || !pivot.is_finite() {
                 return None;
             }
             let right = (j + KL + KU).min(rows - 1);
             if p != j {
                 for c in j..=right {
-                    ab.swap(Self::at(j, c), Self::at(p, c));
+                    ab.swap(at(j, c), at(p, c));
                 }
             }
             pivots[j] = p;
-            let inv = c64::new(1.0, 0.0) / ab[Self::at(j, j)];
+            let inv = T::of(1.0) / ab[at(j, j)];
             for r in j + 1..=last {
-                let l = ab[Self::at(r, j)] * inv;
-                ab[Self::at(r, j)] = l;
-                if l != c64::new(0.0, 0.0) {
+                let l = ab[at(r, j)] * inv;
+                ab[at(r, j)] = l;
+                if l != zero {
                     for c in j + 1..=right {
-                        let u = ab[Self::at(j, c)];
-                        ab[Self::at(r, c)] -= l * u;
+                        let u = ab[at(j, c)];
+                        ab[at(r, c)] -= l * u;
                     }
                 }
             }
@@ -131,21 +186,21 @@ impl BandLu {
     }
 
     /// Overwrites `b` with `Q(sigma)^-1 b`.
-    fn solve(&self, b: &mut [c64]) {
+    fn solve(&self, b: &mut [T]) {
         let rows = self.rows;
         for j in 0..rows {
             b.swap(j, self.pivots[j]);
             let bj = b[j];
             for r in j + 1..=(j + KL).min(rows - 1) {
-                b[r] -= self.ab[Self::at(r, j)] * bj;
+                b[r] -= self.ab[at(r, j)] * bj;
             }
         }
         for j in (0..rows).rev() {
             let mut s = b[j];
             for c in j + 1..=(j + KL + KU).min(rows - 1) {
-                s -= self.ab[Self::at(j, c)] * b[c];
+                s -= self.ab[at(j, c)] * b[c];
             }
-            b[j] = s / self.ab[Self::at(j, j)];
+            b[j] = s / self.ab[at(j, j)];
         }
     }
 }
@@ -154,8 +209,9 @@ impl BandLu {
 /// still count.
 const REACH: f64 = 100.0;
 
-/// Arnoldi steps of the run that refines the final eigenvalue.
-const REFINE_STEPS: usize = 8;
+/// Arnoldi steps of the short runs that place the top of the spectrum and refine the
+/// final eigenvalue: each needs only the eigenvalue nearest its shift.
+const SHORT_STEPS: usize = 8;
 
 /// How many neighbours on each side along the axis an eigenvalue needs with smaller real
 /// parts to be taken as the largest near it: near the upper edge of the spectrum the real
@@ -182,13 +238,9 @@ struct Found {
     radius: f64,
 }
 
-fn norm(a: &[c64]) -> f64 {
-    a.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt()
-}
-
 /// A fixed, well-spread start vector (a start vector orthogonal to an eigenvector would
 /// never find it; one that is the same on every call keeps results reproducible).
-fn start_vector(len: usize) -> Vec<c64> {
+fn start_vector<T: Scalar>(len: usize) -> Vec<T> {
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut next = || {
         state ^= state << 13;
@@ -196,25 +248,25 @@ fn start_vector(len: usize) -> Vec<c64> {
         state ^= state << 17;
         (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
-    (0..len).map(|_| c64::new(next(), next())).collect()
+    (0..len).map(|_| T::pick(next(), next())).collect()
 }
 
 /// Arnoldi's method with `steps` steps on `(J - sigma I)^-1`, in the state scaled to
 /// `(x, xdot / scale)` so that an eigenvector `(u, lambda u)` near the shift has parts of
 /// comparable size. `None` when `Q(sigma)` is singular (`sigma` is an eigenvalue).
-fn shift_invert(jac: &JacobianBlocks, sigma: c64, steps: usize, tolerance: f64) -> Result<Option<Found>> {
+fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, tolerance: f64) -> Result<Option<Found>> {
     let Some(lu) = BandLu::new(jac, sigma) else { return Ok(None) };
     let n = jac.nodes();
     let dim = 6 * n;
     let steps = steps.min(dim);
-    let scale = sigma.norm().max(1.0);
-    let apply = |v: &[c64]| -> Vec<c64> {
+    let scale = sigma.modulus().max(1.0);
+    let apply = |v: &[T]| -> Vec<T> {
         let (a, b) = v.split_at(3 * n);
-        let mut x = vec![c64::new(0.0, 0.0); 3 * n];
+        let mut x = vec![T::of(0.0); 3 * n];
         for i in 0..n {
             let d = &jac.d[i];
             for r in 0..3 {
-                let mut s = -sigma * a[3 * i + r] - b[3 * i + r] * scale;
+                let mut s = T::of(0.0) - sigma * a[3 * i + r] - b[3 * i + r] * scale;
                 for c in 0..3 {
                     s += a[3 * i + c] * d[(r, c)];
                 }
@@ -222,21 +274,21 @@ fn shift_invert(jac: &JacobianBlocks, sigma: c64, steps: usize, tolerance: f64) 
             }
         }
         lu.solve(&mut x);
-        let y: Vec<c64> = (0..3 * n).map(|k| (a[k] + sigma * x[k]) / scale).collect();
+        let y: Vec<T> = (0..3 * n).map(|k| (a[k] + sigma * x[k]) / scale).collect();
         x.extend(y);
         x
     };
-    let mut basis = Mat::<c64>::zeros(dim, steps + 1);
-    let v0 = start_vector(dim);
-    let nv = norm(&v0);
+    let mut basis = Mat::<T>::zeros(dim, steps + 1);
+    let v0 = start_vector::<T>(dim);
+    let nv = v0.iter().map(|x| x.modulus().powi(2)).sum::<f64>().sqrt();
     for (k, x) in v0.iter().enumerate() {
-        basis[(k, 0)] = x / nv;
+        basis[(k, 0)] = *x / nv;
     }
-    let mut h = vec![vec![c64::new(0.0, 0.0); steps]; steps + 1];
+    let mut h = vec![vec![T::of(0.0); steps]; steps + 1];
     let mut m = steps;
     for j in 0..steps {
         let x = apply(basis.col_as_slice(j));
-        let mut w = Col::<c64>::from_fn(dim, |k| x[k]);
+        let mut w = Col::<T>::from_fn(dim, |k| x[k]);
         let before = w.norm_l2();
         // Classical Gram-Schmidt as matrix-vector products, repeated when it cancelled
         // much (Daniel, Gragg, Kaufman & Stewart 1976: twice is enough; once is when the
@@ -244,7 +296,7 @@ fn shift_invert(jac: &JacobianBlocks, sigma: c64, steps: usize, tolerance: f64) 
         let mut after = before;
         for _ in 0..2 {
             let v = basis.as_ref().subcols(0, j + 1);
-            let c: Col<c64> = v.adjoint() * &w;
+            let c: Col<T> = v.adjoint() * &w;
             w -= v * &c;
             for i in 0..=j {
                 h[i][j] += c[i];
@@ -259,21 +311,21 @@ fn shift_invert(jac: &JacobianBlocks, sigma: c64, steps: usize, tolerance: f64) 
         if !after.is_finite() {
             return Err(Error::NotConverged(format!("shift-invert Arnoldi at sigma = {sigma}: the basis is not finite")));
         }
-        h[j + 1][j] = c64::new(after, 0.0);
+        h[j + 1][j] = T::of(after);
         // An invariant subspace: its eigenvalues are exact.
         if after <= 1e-14 * before {
             m = j + 1;
             break;
         }
-        let inv = 1.0 / after;
         for k in 0..dim {
-            basis[(k, j + 1)] = w[k] * inv;
+            basis[(k, j + 1)] = w[k] / after;
         }
     }
-    let hm = Mat::<c64>::from_fn(m, m, |i, j| h[i][j]);
+    let hm = Mat::<T>::from_fn(m, m, |i, j| h[i][j]);
     let eig = hm.eigen().map_err(|e| Error::NotConverged(format!("Ritz values at sigma = {sigma}: {e:?}")))?;
     let (u, s) = (eig.U(), eig.S().column_vector());
-    let beta = if m < steps || m == dim { 0.0 } else { h[m][m - 1].norm() };
+    let beta = if m < steps || m == dim { 0.0 } else { h[m][m - 1].modulus() };
+    let sigma = sigma.widen();
     let mut ritz: Vec<(f64, Ritz, bool)> = (0..m)
         .filter_map(|k| {
             let theta = s[k];
@@ -477,7 +529,9 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
         let mut s = sigma;
         for _ in 0..4 {
             shifts += 1;
-            match shift_invert(jac, s, steps, search.tolerance)? {
+            // A real shift keeps the run real.
+            let found = if s.im == 0.0 { shift_invert(jac, s.re, steps, search.tolerance)? } else { shift_invert(jac, s, steps, search.tolerance)? };
+            match found {
                 None => s += c64::new(1e-6 * (1.0 + s.norm()), 1e-6 * (1.0 + s.norm())),
                 Some(found) if found.ritz.is_empty() => match found.nearest {
                     // Near it, not on it (see the climb below): off by half the gap to
@@ -528,7 +582,7 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
         let top = spectral_bound(jac);
         let same = |a: c64, b: c64| (a - b).norm() <= 1e-6 * (1.0 + a.norm());
         placing += 1;
-        if let Some(found) = shift_invert(jac, c64::new(0.0, top), search.axis_steps, search.tolerance)? {
+        if let Some(found) = shift_invert(jac, c64::new(0.0, top), SHORT_STEPS, search.tolerance)? {
             if let Some((z, next)) = found.nearest {
                 let gap = next.map_or((z - c64::new(0.0, top)).norm(), |y| (y - z).norm());
                 run(c64::new(0.5 * gap, z.im.abs()), search.edge_steps, &mut runs)?;
@@ -576,7 +630,7 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
     // the distance.
     let near = 1e-3 * (1.0 + eigenvalue.norm());
     placing += 1;
-    if let Some(found) = shift_invert(jac, eigenvalue + c64::new(near, near), REFINE_STEPS, search.tolerance)? {
+    if let Some(found) = shift_invert(jac, eigenvalue + c64::new(near, near), SHORT_STEPS, search.tolerance)? {
         if let Some(r) = found.ritz.iter().min_by(|a, b| (a.lambda - eigenvalue).norm().total_cmp(&(b.lambda - eigenvalue).norm())) {
             if (r.lambda - eigenvalue).norm() < 10.0 * near {
                 eigenvalue = c64::new(r.lambda.re, r.lambda.im.abs());
@@ -606,7 +660,7 @@ mod tests {
         let n = jac.nodes();
         for sigma in [c64::new(0.0, 0.0), c64::new(0.3, 40.0), c64::new(0.0, 2e5)] {
             let lu = BandLu::new(&jac, sigma).unwrap();
-            let b = start_vector(3 * n);
+            let b = start_vector::<c64>(3 * n);
             let mut x = b.clone();
             lu.solve(&mut x);
             // Q(sigma) x = sigma^2 x - sigma D x - K x, from the dense Jacobian's lower half.
@@ -620,6 +674,12 @@ mod tests {
             }
             assert!(worst < 1e-9, "sigma {sigma}: residual {worst}");
         }
+        // A real shift, in real arithmetic: Q(0) x = -K x.
+        let b = start_vector::<f64>(3 * n);
+        let mut x = b.clone();
+        BandLu::new(&jac, 0.0).unwrap().solve(&mut x);
+        let worst = (0..3 * n).map(|r| ((0..3 * n).map(|c| -dense[(3 * n + r, c)] * x[c]).sum::<f64>() - b[r]).abs()).fold(0.0, f64::max);
+        assert!(worst < 1e-9, "real shift: residual {worst}");
     }
 
     /// Cube points from a fixed sequence, uniform over the paper's cube.
