@@ -51,6 +51,11 @@ def test_the_trajectory_must_start_at_the_configuration(chain):
     other = chain.configuration(4.0, 2.0, 0.3)
     with pytest.raises(ValueError, match="omega"):
         rotchain.simulate(model, q, hold(other, 1.0))
+    # A start whose top is at r < 0, driven from r > 0: the other side of the axis.
+    across = chain.configuration(10.0, 2.0, 0.5)
+    unsigned = rotchain.Manipulator().time_parameterise([across.controls] * 2, hold=[1.0, 0.0])
+    with pytest.raises(ValueError, match="other side"):
+        rotchain.simulate(model, across, unsigned)
 
 
 @pytest.mark.parametrize("kwargs, name", [({"output_dt": 0.0}, "output_dt"), ({"dt": 1.0}, "dt"), ({"dt": -1e-6}, "dt"), ({"duration": -1.0}, "duration")])
