@@ -196,7 +196,10 @@ def test_reversed_gravity_grid_must_keep_the_tension(chain):
 def test_ctrl_c_stops_a_long_sweep_within_a_second(tmp_path):
     script = textwrap.dedent(
         """
-        import numpy as np, rotchain, sys
+        import numpy as np, rotchain, signal, sys
+        # A child of a shell without job control starts with SIGINT ignored; Ctrl-C at a
+        # terminal does not.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         model = rotchain.LumpedModel(rotchain.Chain(), links=20)
         print("start", flush=True)
         try:
