@@ -258,7 +258,8 @@ fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, toleran
     let Some(lu) = BandLu::new(jac, sigma) else { return Ok(None) };
     let n = jac.nodes();
     let dim = 6 * n;
-    let steps = steps.min(dim);
+    // At least two steps: one Ritz value and its residual.
+    let steps = steps.clamp(2, dim);
     let scale = sigma.modulus().max(1.0);
     let apply = |v: &[T]| -> Vec<T> {
         let (a, b) = v.split_at(3 * n);
@@ -737,6 +738,18 @@ mod tests {
             seen.insert(positive);
         }
         assert!(seen.len() > 1 && seen.contains(&0), "indices seen: {seen:?}");
+    }
+
+    #[test]
+    fn degenerate_searches_do_not_panic() {
+        let m = model(10);
+        let jac = blocks(&m, (3.0, 2.0, 0.3)).unwrap();
+        let none = Search { origin_steps: 0, max_origin_steps: 0, axis_steps: 0, edge_steps: 0, ..Search::default() };
+        // Too few steps to converge anything: a report of that, not a panic.
+        match lambda_max(&jac, &none) {
+            Ok(r) => assert!(r.lambda_max.is_finite()),
+            Err(e) => assert!(matches!(e, Error::NotConverged(_)), "{e:?}"),
+        }
     }
 
     #[test]
