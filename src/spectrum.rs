@@ -21,7 +21,7 @@
 //! - **Unstable configurations.** Their unstable eigenvalues are slow (`|lambda|` a few
 //!   tens of 1/s): they are long transverse modes, driven by the centrifugal force
 //!   against the tension. One shift at the origin finds them, and a bound certifies that
-//!   nothing outside its disk is larger ([`outside_bound`]): from the Rayleigh quotient of
+//!   nothing outside its disk is larger ([`OutsideBound`]): from the Rayleigh quotient of
 //!   a unit eigenvector, `lambda = u* D u + u* K u / lambda`, every eigenvalue with
 //!   `|lambda| >= R` has `Re lambda <= (delta_max + |K_a| / R)^+ / (1 - kappa_max / R^2)`,
 //!   where `delta_max` is the largest eigenvalue of the symmetric part of the block-diagonal
@@ -238,17 +238,21 @@ struct Found {
     radius: f64,
 }
 
-/// A fixed, well-spread start vector (a start vector orthogonal to an eigenvector would
-/// never find it; one that is the same on every call keeps results reproducible).
-fn start_vector<T: Scalar>(len: usize) -> Vec<T> {
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = || {
+/// Uniform numbers in `[0, 1)` from Marsaglia's xorshift64 with a fixed `seed`.
+fn sequence(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    (0..len).map(|_| T::pick(next(), next())).collect()
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A fixed, well-spread start vector (a start vector orthogonal to an eigenvector would
+/// never find it; one that is the same on every call keeps results reproducible).
+fn start_vector<T: Scalar>(len: usize) -> Vec<T> {
+    let mut next = sequence(0x9E37_79B9_7F4A_7C15);
+    (0..len).map(|_| T::pick(next() - 0.5, next() - 0.5)).collect()
 }
 
 /// Arnoldi's method with `steps` steps on `(J - sigma I)^-1`, in the state scaled to
@@ -450,33 +454,46 @@ pub fn static_index(jac: &JacobianBlocks) -> Option<usize> {
 /// (block-diagonal, so the largest of its 3x3 blocks'), `kappa = u* K_s u <= kappa_max`,
 /// the largest eigenvalue of `K_s`, and `|eta| = |u* K_a u| <= |K_a|_inf`, the skew part
 /// of `K`. For `radius^2 > kappa_max` it gives
-/// `Re lambda <= (delta_max + |K_a| / radius) / (1 - kappa_max / radius^2)`. Returns
-/// infinity where `radius` is too small for that.
-fn outside_bound(jac: &JacobianBlocks, radius: f64) -> f64 {
-    if !radius.is_finite() {
-        return f64::NEG_INFINITY;
+/// `Re lambda <= (delta_max + |K_a| / radius) / (1 - kappa_max / radius^2)`. The parts
+/// that do not depend on the radius are computed once.
+struct OutsideBound {
+    delta: f64,
+    eta: f64,
+    stiffness: (Vec<Matrix3<f64>>, Vec<Matrix3<f64>>),
+}
+
+impl OutsideBound {
+    fn new(jac: &JacobianBlocks) -> Self {
+        let n = jac.nodes();
+        let delta = jac.d.iter().map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().max()).fold(f64::NEG_INFINITY, f64::max);
+        let skew = |i: usize, a: usize| -> f64 {
+            let row = |m: &Matrix3<f64>, t: &Matrix3<f64>| (0..3).map(|c| 0.5 * (m[(a, c)] - t[(c, a)]).abs()).sum::<f64>();
+            let mut s = row(&jac.k_diag[i], &jac.k_diag[i]);
+            if i > 0 {
+                s += row(&jac.k_below[i - 1], &jac.k_above[i - 1]);
+            }
+            if i + 1 < n {
+                s += row(&jac.k_above[i], &jac.k_below[i]);
+            }
+            s
+        };
+        let eta = (0..n).flat_map(|i| (0..3).map(move |a| (i, a))).map(|(i, a)| skew(i, a)).fold(0.0, f64::max);
+        OutsideBound { delta, eta, stiffness: symmetric_stiffness(jac) }
     }
-    let n = jac.nodes();
-    let delta = jac.d.iter().map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().max()).fold(f64::NEG_INFINITY, f64::max);
-    let skew = |i: usize, a: usize| -> f64 {
-        let row = |m: &Matrix3<f64>, t: &Matrix3<f64>| (0..3).map(|c| 0.5 * (m[(a, c)] - t[(c, a)]).abs()).sum::<f64>();
-        let mut s = row(&jac.k_diag[i], &jac.k_diag[i]);
-        if i > 0 {
-            s += row(&jac.k_below[i - 1], &jac.k_above[i - 1]);
+
+    /// The bound for eigenvalues with `|lambda| >= radius`: infinity where `radius` is too
+    /// small for it, minus infinity for an infinite radius (nothing lies outside).
+    fn at(&self, radius: f64) -> f64 {
+        if !radius.is_finite() {
+            return f64::NEG_INFINITY;
         }
-        if i + 1 < n {
-            s += row(&jac.k_above[i], &jac.k_below[i]);
-        }
-        s
-    };
-    let eta = (0..n).flat_map(|i| (0..3).map(move |a| (i, a))).map(|(i, a)| skew(i, a)).fold(0.0, f64::max);
-    // The smallest of a few levels above which K_s has no eigenvalue bounds kappa_max.
-    let ks = symmetric_stiffness(jac);
-    let r2 = radius * radius;
-    let Some(kappa) = [0.0, r2 / 16.0, r2 / 4.0, r2 / 2.0].into_iter().find(|&mu| count_above(&ks, mu) == Some(0)) else {
-        return f64::INFINITY;
-    };
-    (delta + eta / radius).max(0.0) / (1.0 - kappa / r2)
+        // The smallest of a few levels above which K_s has no eigenvalue bounds kappa_max.
+        let r2 = radius * radius;
+        let Some(kappa) = [0.0, r2 / 16.0, r2 / 4.0, r2 / 2.0].into_iter().find(|&mu| count_above(&self.stiffness, mu) == Some(0)) else {
+            return f64::INFINITY;
+        };
+        (self.delta + self.eta / radius).max(0.0) / (1.0 - kappa / r2)
+    }
 }
 
 /// A bound on the moduli of the eigenvalues: `|lambda|^2 <= |lambda| |D| + |K|` in the
@@ -561,11 +578,12 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
     let index = static_index(jac);
     let mut steps = search.origin_steps;
     let mut confirmed = false;
+    let mut bound = None;
     loop {
         runs.clear();
         let radius = run(c64::new(0.0, 0.0), steps, &mut runs)?.map_or(0.0, |r| r.1);
         let best = best_of(&runs).map_or(f64::NEG_INFINITY, |b| b.re);
-        if best > 0.0 && best > outside_bound(jac, radius) {
+        if best > 0.0 && best > bound.get_or_insert_with(|| OutsideBound::new(jac)).at(radius) {
             confirmed = true;
             break;
         }
@@ -685,13 +703,7 @@ mod tests {
 
     /// Cube points from a fixed sequence, uniform over the paper's cube.
     fn points(count: usize, seed: u64) -> Vec<(f64, f64, f64)> {
-        let mut state = seed;
-        let mut u = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut u = sequence(seed);
         (0..count).map(|_| (1.0 + 39.0 * u(), 21.0 * u(), 0.01 + 0.989 * u())).collect()
     }
 
@@ -758,8 +770,9 @@ mod tests {
         for q in [(17.0, 0.3, 0.4), (21.0, 19.96, 0.153), (3.0, 2.0, 0.3), (33.4, 1.32, 0.826)] {
             let jac = blocks(&m, q).unwrap();
             let ev = dynamics::eigenvalues(&jac.dense()).unwrap();
+            let outside = OutsideBound::new(&jac);
             for radius in [20.0, 50.0, 200.0, 1e4] {
-                let bound = outside_bound(&jac, radius);
+                let bound = outside.at(radius);
                 for &(re, im) in ev.iter().filter(|z| z.0.hypot(z.1) >= radius) {
                     assert!(re <= bound, "at {q:?}, radius {radius}: {re} + {im}i above the bound {bound}");
                 }
