@@ -21,7 +21,7 @@
 //! - **Unstable configurations.** Their unstable eigenvalues are slow (`|lambda|` a few
 //!   tens of 1/s): they are long transverse modes, driven by the centrifugal force
 //!   against the tension. One shift at the origin finds them, and a bound certifies that
-//!   nothing outside its disk is larger ([`OutsideBound`]): from the Rayleigh quotient of
+//!   nothing outside its disk is larger (`OutsideBound`): from the Rayleigh quotient of
 //!   a unit eigenvector, `lambda = u* D u + u* K u / lambda`, every eigenvalue with
 //!   `|lambda| >= R` has `Re lambda <= (delta_max + |K_a| / R)^+ / (1 - kappa_max / R^2)`,
 //!   where `delta_max` is the largest eigenvalue of the symmetric part of the block-diagonal
