@@ -1,11 +1,13 @@
 //! Per-configuration cost of stability: the Jacobian, its eigenvalues, and the whole atlas
 //! record (shape, equilibrium, Jacobian, eigenvalues), for N = 10, 20, 40, 80 links; and
 //! `lambda_max` by the dense eigenvalues against the structured eigensolver
-//! ([`rotchain::spectrum`]) at a stable and an unstable configuration, for N = 10 to 320.
-//! Run with `cargo bench --bench stability`.
+//! ([`rotchain::spectrum`]) at a stable and an unstable configuration, for N = 10 to 320;
+//! and the planner's check of one leg ([`rotchain::continuation::check_edges`]) by either
+//! eigensolver, for N = 20 to 80. Run with `cargo bench --bench stability`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rotchain::dynamics::{eigenvalues, lambda_max, Air, LumpedModel, State};
+use rotchain::continuation::{check_edges, Options};
+use rotchain::dynamics::{eigenvalues, lambda_max, Air, Eigensolver, LumpedModel, State};
 use rotchain::lumped::PAPER_STIFFNESS;
 use rotchain::spectrum::{self, Search};
 use rotchain::sweep::record;
@@ -44,6 +46,22 @@ fn bench(cr: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new(format!("structured/{kind}"), n), &n, |b, _| {
                 b.iter(|| spectrum::lambda_max(black_box(&blocks), &Search::default()))
             });
+        }
+    }
+    g.finish();
+
+    // A stable leg of the first-mode plan (paper's chain and robot).
+    let mut g = cr.benchmark_group("edge_check");
+    g.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(3));
+    let (a, b) = (chain.point(6.571, 2.1, 0.716).unwrap(), chain.point(7.367, 2.52, 0.818).unwrap());
+    let target = {
+        let q = chain.forward(&b, &tol).unwrap();
+        [q.r, q.omega, q.h]
+    };
+    for n in [20usize, 40, 80] {
+        for (name, solver) in [("dense", Eigensolver::Dense), ("structured", Eigensolver::Structured)] {
+            let model = LumpedModel::new(chain, n, PAPER_STIFFNESS, Some(Air::default())).unwrap().solved_by(solver);
+            g.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| bch.iter(|| check_edges(&model, black_box(&[(a, target)]), &Options::default(), &tol)));
         }
     }
     g.finish();

@@ -15,6 +15,7 @@
 
 use crate::chain::Chain;
 use crate::dynamics::{eigenvalues, LumpedModel};
+use crate::spectrum::{self, Search};
 use crate::error::{check_open, Error, Result};
 use rayon::prelude::*;
 use crate::ode::Tolerance;
@@ -242,23 +243,36 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
         .enumerate()
         .map(|(i, (start, target))| {
             let br = follow(&model.chain, start, &[*target], options, tol).map_err(|e| e.at_element(i))?;
-            let shapes = br.points.iter().map(|p| Ok(model.equilibrium(p)?.positions)).collect::<Result<Vec<_>>>()?;
+            let equilibria = br.points.iter().map(|p| model.equilibrium(p)).collect::<Result<Vec<_>>>()?;
             let (mut max_lambda, mut lag_gain, mut transient_gain, mut slowest_all) = (f64::NEG_INFINITY, 0.0f64, 0.0f64, f64::INFINITY);
             for (k, p) in br.points.iter().enumerate() {
-                let jac = model.equilibrium_jacobian(p)?;
-                let ev = eigenvalues(&jac)?;
-                max_lambda = max_lambda.max(ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max));
-                let slowest = ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min);
-                slowest_all = slowest_all.min(slowest);
-                if br.points.len() > 1 {
+                let jac = model.blocks_from(&equilibria[k], p)?;
+                // The shape's velocity along the branch, per unit path parameter, by
+                // central differences.
+                let velocity = (br.points.len() > 1).then(|| {
                     let (a, b) = (k.saturating_sub(1), (k + 1).min(br.points.len() - 1));
                     let dt = br.t[b] - br.t[a];
-                    let rhs = Mat::from_fn(jac.nrows(), 1, |j, _| {
-                        if j < jac.nrows() / 2 { (shapes[b][1 + j / 3][j % 3] - shapes[a][1 + j / 3][j % 3]) / dt } else { 0.0 }
+                    let (xa, xb) = (&equilibria[a].positions, &equilibria[b].positions);
+                    (0..3 * jac.nodes()).map(|j| (xb[1 + j / 3][j % 3] - xa[1 + j / 3][j % 3]) / dt).collect::<Vec<f64>>()
+                });
+                let (lambda, slowest, lag) = if model.structured() {
+                    let search = Search::default();
+                    let lag = velocity.as_ref().map(|v| spectrum::lag(&jac, v).map_or(f64::INFINITY, |x| largest_displacement(&x)));
+                    (spectrum::lambda_max(&jac, &search)?.lambda_max, spectrum::slowest(&jac, &search)?, lag)
+                } else {
+                    let dense = jac.dense();
+                    let ev = eigenvalues(&dense)?;
+                    let lag = velocity.as_ref().map(|v| {
+                        let rhs = Mat::from_fn(dense.nrows(), 1, |j, _| v.get(j).copied().unwrap_or(0.0));
+                        largest_displacement(&dense.partial_piv_lu().solve(&rhs).col_as_slice(0)[..v.len()])
                     });
-                    lag_gain = lag_gain.max(largest_displacement(&jac.partial_piv_lu().solve(&rhs)));
-                    let shape_speed = largest_displacement(&rhs);
-                    transient_gain = transient_gain.max(if slowest > 0.0 { shape_speed / (slowest * slowest) } else { f64::INFINITY });
+                    (ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max), ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min), lag)
+                };
+                max_lambda = max_lambda.max(lambda);
+                slowest_all = slowest_all.min(slowest);
+                if let (Some(v), Some(lag)) = (&velocity, lag) {
+                    lag_gain = lag_gain.max(lag);
+                    transient_gain = transient_gain.max(if slowest > 0.0 { largest_displacement(v) / (slowest * slowest) } else { f64::INFINITY });
                 }
             }
             if !max_lambda.is_finite() {
@@ -269,11 +283,12 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
         .collect()
 }
 
-/// The largest node displacement of a state vector `[x_1 .. x_{N-1}, xdot_1 .. ]`.
-fn largest_displacement(state: &Mat<f64>) -> f64 {
-    (0..state.nrows() / 6)
-        .map(|n| {
-            let d = (0..3).map(|j| state[(3 * n + j, 0)].powi(2)).sum::<f64>().sqrt();
+/// The largest node displacement of positions `[x_1 .. x_{N-1}]`.
+fn largest_displacement(positions: &[f64]) -> f64 {
+    positions
+        .chunks(3)
+        .map(|x| {
+            let d = x.iter().map(|v| v * v).sum::<f64>().sqrt();
             // A singular Jacobian (a fold) gives no finite gain.
             if d.is_finite() { d } else { f64::INFINITY }
         })
@@ -313,7 +328,7 @@ fn correct(pb: &Problem<'_>, mut x: [f64; 2], t: f64, accept: f64) -> Result<Cor
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::lambda_max;
+    use crate::dynamics::{lambda_max, Eigensolver};
     use crate::inverse::{solve_controls, Search};
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
@@ -424,6 +439,26 @@ mod tests {
         let slowest = br.points.iter().map(|p| eigenvalues(&model.equilibrium_jacobian(p).unwrap()).unwrap().iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min)).fold(f64::INFINITY, f64::min);
         assert_eq!(c.slowest, slowest);
         assert_eq!(checks[1].outcome, Outcome::LeftCube);
+    }
+
+    #[test]
+    fn structured_edge_checks_agree_with_dense_ones() {
+        // A stable leg and an unstable one, at 40 links.
+        let chain = Chain::default();
+        let tol = Tolerance::default();
+        let dense = LumpedModel::new(chain, 40, crate::lumped::PAPER_STIFFNESS, Some(crate::dynamics::Air::default())).unwrap().solved_by(Eigensolver::Dense);
+        let structured = dense.solved_by(Eigensolver::Structured);
+        let legs = [((10.0, 2.0, 0.5), (11.0, 2.3, 0.55)), ((3.0, 2.0, 0.3), (3.4, 2.1, 0.42))];
+        let edges: Vec<_> = legs.iter().map(|&((l, t, c), (l2, t2, c2))| (chain.point(l, t, c).unwrap(), controls(&chain, &chain.point(l2, t2, c2).unwrap()))).collect();
+        let (d, s) = (check_edges(&dense, &edges, &Options::default(), &tol).unwrap(), check_edges(&structured, &edges, &Options::default(), &tol).unwrap());
+        for (d, s) in d.iter().zip(&s) {
+            assert_eq!((d.outcome, d.end, d.points), (s.outcome, s.end, s.points));
+            assert!((d.max_lambda - s.max_lambda).abs() < 1e-6, "{} {}", d.max_lambda, s.max_lambda);
+            for (x, y) in [(d.slowest, s.slowest), (d.lag_gain, s.lag_gain), (d.transient_gain, s.transient_gain)] {
+                assert!((x - y).abs() <= 1e-6 * x.abs(), "{x} {y}");
+            }
+        }
+        assert!(s[0].max_lambda > 1.0 && s[1].max_lambda < 0.0);
     }
 
     #[test]

@@ -248,14 +248,18 @@ impl LumpedModel {
         Ok(LumpedModel { links, ..*self })
     }
 
-    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver.
-    pub fn lambda_max(&self, jac: &JacobianBlocks) -> Result<f64> {
-        let structured = match self.eigensolver {
+    /// Whether the model's eigensolver works on the block structure at its number of links.
+    pub fn structured(&self) -> bool {
+        match self.eigensolver {
             Eigensolver::Dense => false,
             Eigensolver::Structured => true,
             Eigensolver::Auto => self.links >= STRUCTURED_FROM_LINKS,
-        };
-        if structured {
+        }
+    }
+
+    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver.
+    pub fn lambda_max(&self, jac: &JacobianBlocks) -> Result<f64> {
+        if self.structured() {
             Ok(crate::spectrum::lambda_max(jac, &crate::spectrum::Search::default())?.lambda_max)
         } else {
             lambda_max(&jac.dense())

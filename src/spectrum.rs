@@ -659,6 +659,35 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
     Ok(Rightmost { lambda_max: eigenvalue.re, eigenvalue, shifts: shifts + placing, confirmed, static_index: index })
 }
 
+/// The slowest mode's rate, the smallest `|lambda|` of the Jacobian (1/s): the eigenvalue
+/// nearest the origin, by shift-invert Arnoldi there (real arithmetic), its run doubled
+/// until that eigenvalue has converged. Zero where `K` is singular (at a fold).
+pub fn slowest(jac: &JacobianBlocks, search: &Search) -> Result<f64> {
+    let mut steps = SHORT_STEPS;
+    loop {
+        let Some(found) = shift_invert(jac, 0.0, steps, search.tolerance)? else { return Ok(0.0) };
+        // The kept Ritz values are the converged ones nearest the shift, nearest first.
+        if let Some(r) = found.ritz.first() {
+            return Ok(r.lambda.norm());
+        }
+        if steps >= 6 * jac.nodes() {
+            return Err(Error::NotConverged(format!("the slowest eigenvalue did not converge in {steps} Arnoldi steps")));
+        }
+        steps = (2 * steps).min(6 * jac.nodes());
+    }
+}
+
+/// The position part of `J^-1 (a, 0)`, `-K^-1 D a` (from `J (x, v) = (v, K x + D v)`),
+/// for positions `a` (`3 n` entries, node by node): the steady deviation of a chain whose
+/// equilibrium moves at velocity `a`. `None` where `K` is singular (at a fold).
+pub fn lag(jac: &JacobianBlocks, a: &[f64]) -> Option<Vec<f64>> {
+    // Q(0) = -K, so x = Q(0)^-1 D a.
+    let lu = BandLu::new(jac, 0.0)?;
+    let mut x: Vec<f64> = (0..a.len()).map(|k| (0..3).map(|c| jac.d[k / 3][(k % 3, c)] * a[3 * (k / 3) + c]).sum()).collect();
+    lu.solve(&mut x);
+    Some(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -699,6 +728,32 @@ mod tests {
         BandLu::new(&jac, 0.0).unwrap().solve(&mut x);
         let worst = (0..3 * n).map(|r| ((0..3 * n).map(|c| -dense[(3 * n + r, c)] * x[c]).sum::<f64>() - b[r]).abs()).fold(0.0, f64::max);
         assert!(worst < 1e-9, "real shift: residual {worst}");
+    }
+
+    #[test]
+    fn slowest_mode_and_lag_agree_with_the_dense_jacobian() {
+        for links in [10, 20, 40] {
+            let m = model(links);
+            for q in points(12, 3 + links as u64) {
+                let Some(jac) = blocks(&m, q) else { continue };
+                let dense = jac.dense();
+                let ev = dynamics::eigenvalues(&dense).unwrap();
+                let expected = ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min);
+                let got = slowest(&jac, &Search::default()).unwrap();
+                assert!((got - expected).abs() <= 1e-8 * expected, "N = {links} at {q:?}: slowest {got} vs dense {expected}");
+                // J (x, a) = (a, K x + D a) = (a, 0) for x the lag of a.
+                let n = jac.nodes();
+                let a = start_vector::<f64>(3 * n);
+                let x = lag(&jac, &a).unwrap();
+                let state: Vec<f64> = x.iter().chain(&a).copied().collect();
+                let scale = (0..6 * n).map(|r| (0..6 * n).map(|c| (dense[(r, c)] * state[c]).abs()).sum::<f64>()).fold(0.0, f64::max);
+                for r in 0..6 * n {
+                    let jx = (0..6 * n).map(|c| dense[(r, c)] * state[c]).sum::<f64>();
+                    let want = if r < 3 * n { a[r] } else { 0.0 };
+                    assert!((jx - want).abs() <= 1e-9 * scale, "N = {links} at {q:?}: row {r} {jx} vs {want}");
+                }
+            }
+        }
     }
 
     /// Cube points from a fixed sequence, uniform over the paper's cube.

@@ -141,3 +141,15 @@ def test_quasi_static_trajectory_rejects_bad_input(chain):
         rotchain.quasi_static_trajectory(model, robot, [(3.0, 2.0, 0.3), (3.5, 2.2, 0.45)], transient=-1.0)
     with pytest.raises(ValueError, match="Tbar"):
         rotchain.quasi_static_trajectory(model, robot, [(3.0, -2.0, 0.3), (3.5, 2.2, 0.45)])
+
+
+def test_a_converged_atlas_is_planned_over_with_its_most_links(chain):
+    """Legs between configurations of an atlas whose links were chosen per point are
+    checked with the most links any point needed."""
+    from rotchain.planner import model_of
+
+    grid = np.linspace(10, 20, 3), np.linspace(0.3, 2.0, 3), np.linspace(0.1, 0.5, 3)
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=5), *grid, progress=False, converge=True, max_links=20)
+    assert atlas.links.max() > atlas.metadata["links"] == 5
+    assert model_of(atlas).links == atlas.links.max()
+    assert model_of(atlas.metadata).links == 5

@@ -8,7 +8,8 @@ arrives at ``j`` itself, not at another configuration with ``j``'s controls. The
 are cheap and are checked for every candidate edge. The third needs a continuation with
 eigenvalues along it, so it is checked lazily, as lazy PRM does (Bohlin & Kavraki, ICRA
 2000): search the cheap graph, check the edges of the path found in one parallel batch,
-drop those that fail, search again.
+drop those that fail, search again. The first search weighs down the legs that the
+atlas's own ``lambda_max``, along their straight lines in the cube, expects to fail.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ from .chain import Chain, _count
 from .continuation import check_edges, follow
 from .stability import Air, LumpedModel
 
+
+#: How much more an unchecked leg weighs in the planner's first search when the atlas's
+#: ``lambda_max`` along its straight line in the cube exceeds ``max_lambda``.
+GUESS_PENALTY = 100.0
 
 #: The share of a goal mode's stable feasible configurations, the most stable ones, that the
 #: search may end at (at least 20): the very most stable lie at the cube's corners, which
@@ -49,13 +54,17 @@ class Mode:
 
 
 def model_of(source) -> LumpedModel:
-    """The lumped model an atlas (or a plan) was made with, from its metadata."""
+    """The lumped model an atlas (or a plan) was made with, from its metadata. For an atlas
+    whose links were chosen per point, the most links any point needed: the legs between
+    its configurations are checked with a model converged everywhere on them."""
     m = source.metadata if hasattr(source, "metadata") else source
     ch = m["chain"]
     chain = Chain(ch["length"], ch["density"], ch["diameter"], ch["g"], ch["fixed_end"])
     air = None if m["air"] is None else Air(**m["air"])
+    per_point = getattr(source, "links", None)
+    links = m["links"] if per_point is None else int(np.max(per_point))
     return LumpedModel(
-        chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto")
+        chain, links=links, stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto")
     )
 
 
@@ -234,30 +243,24 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     coords = np.stack([L / span(atlas.Lbar), T / span(atlas.Tbar), 0.25 * C], axis=1)
     tree = cKDTree(coords)
     _, near = tree.query(coords, k=min(len(chosen), 8 * neighbours + 1))
+    a_of, b_of = _candidate_edges(near.reshape(len(chosen), -1)[:, 1:], C, ctrl, robot, lo, hi, neighbours)
+    # The atlas's own lambda_max along each candidate edge's straight line in the cube:
+    # a guess at the check's verdict, which steers the first search away from legs that
+    # will likely fail (lazy search still checks every leg it uses).
+    guess = _lambda_along(atlas, np.stack([L, T, C], axis=1), a_of, b_of)
     graph = nx.DiGraph()
     graph.add_nodes_from(int(n) for n in chosen)
     omega_ref = float(np.max(atlas.omega))
-    samples = np.linspace(0.0, 1.0, 16)
 
     def weight(a, b, speed=np.inf, acceleration=np.inf):
         if cost == "time":
             return robot.segment_time(ctrl[a], ctrl[b], speed, acceleration)
         return float(np.linalg.norm((ctrl[b] - ctrl[a]) / np.array([length, omega_ref, length])))
 
-    for a in range(len(chosen)):
-        picked = 0
-        for b in np.atleast_1d(near[a])[1:]:
-            if picked == neighbours:
-                break
-            if not (lo < abs(C[a] - C[b]) < hi):
-                continue
-            seg = ctrl[a][None, :] + samples[:, None] * (ctrl[b] - ctrl[a])[None, :]
-            if not robot.feasible(seg[:, 0], seg[:, 1], seg[:, 2]).all():
-                continue
-            # Until checked, the weight is the robot's fastest time: a lower bound.
-            for u, v in ((a, b), (b, a)):
-                graph.add_edge(int(chosen[u]), int(chosen[v]), weight=weight(u, v))
-            picked += 1
+    for a, b, g in zip(a_of.tolist(), b_of.tolist(), guess.tolist()):
+        # Until checked, the weight is the robot's fastest time: a lower bound.
+        for u, v in ((a, b), (b, a)):
+            graph.add_edge(int(chosen[u]), int(chosen[v]), weight=weight(u, v), guess=g)
     index = {int(n): k for k, n in enumerate(chosen)}
     # The edge checks may leave the atlas's Tbar range, but not run off with a taut chain.
     Tbar_max = 2.0 * float(atlas.Tbar[-1])
@@ -272,7 +275,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     legs = len(goal_nodes)
     search = nx.DiGraph()
     for k in range(legs):
-        search.add_edges_from(((u, k), (v, k), d) for u, v, d in graph.edges(data=True))
+        search.add_edges_from(((u, k), (v, k), {"weight": d["weight"] * (GUESS_PENALTY if d["guess"] > max_lambda else 1.0)}) for u, v, d in graph.edges(data=True))
     source, sink = "start", "goal"
     search.add_edges_from((source, (s, 0), {"weight": 0.0}) for s in start_nodes)
     for k, targets in enumerate(goal_nodes):
@@ -286,11 +289,12 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
 
     if not nx.has_path(search, source, sink):
         return cut_off(f"before any stability check: no chain of waypoints with {lo} < |dc| < {hi} and feasible straight control segments joins them")
-    # Lazy search in two phases. First the weights stay the robot's fastest times, which
-    # finds a path whose legs all pass the checks in few rounds. Then checked legs weigh
-    # their quasi-static times, and the search goes on within max_rounds; a shortest path
-    # whose legs are all checked is then optimal, and otherwise the best fully checked one
-    # is returned.
+    # Lazy search in two phases. First the weights stay the robot's fastest times, those
+    # of legs the atlas's guess expects to fail multiplied by GUESS_PENALTY, which finds a
+    # path whose legs all pass the checks in few rounds. Then checked legs weigh their
+    # quasi-static times and unchecked ones their fastest times, and the search goes on
+    # within max_rounds; a shortest path whose legs are all checked is then optimal, and
+    # otherwise the best fully checked one is returned.
     quasi_static = {}
     found = False
     for _ in range(max_rounds):
@@ -306,9 +310,9 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
             if found:
                 break
             found = True
-            for (u, v), w in quasi_static.items():
-                for leg in range(legs):
-                    search.edges[(u, leg), (v, leg)]["weight"] = w
+            for u, v, d in search.edges(data=True):
+                if u != source and v != sink and u[1] == v[1]:
+                    d["weight"] = quasi_static.get((u[0], v[0]), graph.edges[u[0], v[0]]["weight"])
             continue
         out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads)
         for k, (u, v) in enumerate(hops):
@@ -347,6 +351,47 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
         holds[goal_at] = hold
         trajectory = quasi_static_trajectory(model, robot, [config(n) for n in waypoints], hold=holds, path_limits=limits, Tbar_max=Tbar_max)
     return Plan([config(n) for n in waypoints], goal_at, lambdas, trajectory, graph, None, described)
+
+
+def _candidate_edges(near, C, ctrl, robot, lo, hi, neighbours, samples=16, chunk=100_000):
+    """The cheaply checked candidate edges: from each node ``a`` to its first
+    ``neighbours`` nearest nodes ``b`` (rows of ``near``, nearest first) with
+    ``lo < |c_a - c_b| < hi`` whose straight control segment is feasible for ``robot`` at
+    ``samples`` points. Returns the index arrays ``a, b``."""
+    a = np.repeat(np.arange(near.shape[0]), near.shape[1])
+    b = near.ravel()
+    ok = (lo < np.abs(C[a] - C[b])) & (np.abs(C[a] - C[b]) < hi)
+    a, b = a[ok], b[ok]
+    s = np.linspace(0.0, 1.0, samples)[None, :, None]
+    feasible = np.empty(a.size, dtype=bool)
+    for k in range(0, a.size, chunk):
+        seg = ctrl[a[k:k + chunk], None, :] + s * (ctrl[b[k:k + chunk]] - ctrl[a[k:k + chunk]])[:, None, :]
+        feasible[k:k + chunk] = robot.feasible(seg[..., 0], seg[..., 1], seg[..., 2]).all(axis=1)
+    a, b = a[feasible], b[feasible]
+    # Rank within each node's candidates (a is sorted, nearest first within a node).
+    start = np.searchsorted(a, a, side="left")
+    keep = np.arange(a.size) - start < neighbours
+    return a[keep], b[keep]
+
+
+def _lambda_along(atlas, cube, a, b, samples=9):
+    """The largest of the atlas's ``lambda_max``, interpolated linearly on its grid, along
+    the straight lines in the cube from ``cube[a]`` to ``cube[b]``."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    if a.size == 0:
+        return np.zeros(0)
+    axes = (atlas.Lbar, atlas.Tbar, atlas.c)
+    # An axis of one point has nothing to interpolate along: repeat it.
+    axes = tuple(ax if ax.size > 1 else np.array([ax[0], ax[0] + 1.0]) for ax in axes)
+    values = atlas.lambda_max
+    for k, ax in enumerate((atlas.Lbar, atlas.Tbar, atlas.c)):
+        if ax.size == 1:
+            values = np.concatenate([values, values], axis=k)
+    at = RegularGridInterpolator(axes, values, bounds_error=False, fill_value=None)
+    s = np.linspace(0.0, 1.0, samples)[None, :, None]
+    points = cube[a, None, :] + s * (cube[b] - cube[a])[:, None, :]
+    return at(points.reshape(-1, 3)).reshape(a.size, samples).max(axis=1)
 
 
 def _path_limits(gains, k, transient):
