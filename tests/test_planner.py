@@ -38,7 +38,7 @@ def test_every_leg_meets_the_three_conditions(found, atlas, chain):
         seg = np.linspace(0, 1, 33)[:, None] * (np.array(signed(qb)) - signed(qa)) + signed(qa)
         assert robot.feasible(seg[:, 0], seg[:, 1], seg[:, 2]).all()  # condition 3
         br = rotchain.follow(chain, a, [signed(qb)], model=model, Tbar_max=42.0)
-        assert br.outcome == "reached" and np.allclose(br.end, b, rtol=1e-6)  # arrives at b itself
+        assert br.outcome == "reached" and np.allclose(br.end, b, rtol=1e-6)  # arrives at b itself (here far closer than ARRIVAL_TOLERANCE)
         assert br.lambda_max.max() == pytest.approx(lam) and lam <= 1.0       # condition 2
     # The trajectory executes it: from the start's controls to the goal's, held 5 s there.
     t = found.trajectory
@@ -153,3 +153,17 @@ def test_a_converged_atlas_is_planned_over_with_its_most_links(chain):
     assert atlas.links.max() > atlas.metadata["links"] == 5
     assert model_of(atlas).links == atlas.links.max()
     assert model_of(atlas.metadata).links == 5
+
+
+def test_a_leg_into_small_c_arrives_despite_the_ill_conditioning(chain):
+    """At c = 0.01 the controls barely depend on Tbar: the branch ends on the target's
+    controls, but 1.5e-6 off in Tbar. The leg still arrives there (ARRIVAL_TOLERANCE)."""
+    from rotchain.planner import ARRIVAL_TOLERANCE
+
+    a, b = (10.75, 0.05, 0.157), (11.0, 0.05, 0.01)
+    end = rotchain.follow(chain, a, [signed(chain.configuration(*b))]).end
+    # Farther than a 1e-6 comparison allows (the planner's test before), within the tolerance.
+    assert not np.allclose(end, b, rtol=1e-6, atol=1e-9) and np.allclose(end, b, rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=20), [10.75, 11.0], [0.05, 0.4], [0.01, 0.157], progress=False)
+    p = plan(atlas, a, b, rotchain.Manipulator.paper())
+    assert p.found and p.waypoints[0] == a and p.waypoints[-1] == b

@@ -28,6 +28,13 @@ from .stability import Air, LumpedModel
 #: ``lambda_max`` along its straight line in the cube exceeds ``max_lambda``.
 GUESS_PENALTY = 100.0
 
+#: How close (relative, and absolute) in the cube a leg's end must be to its target to
+#: count as arriving there. At small ``c`` the controls barely depend on ``Tbar``, so a
+#: branch that ends on the target's controls to 1e-10 can be 1e-6 off in ``Tbar``; another
+#: configuration with the same controls is a distinct root, far farther away except at a
+#: fold, which the continuation reports.
+ARRIVAL_TOLERANCE = 1e-4
+
 #: The share of a goal mode's stable feasible configurations, the most stable ones, that the
 #: search may end at (at least 20): the very most stable lie at the cube's corners, which
 #: few legs reach.
@@ -85,8 +92,9 @@ class Plan:
         ``r`` signed in the start configuration's plane: where it changes sign, the robot
         takes the top through the axis.
     graph : networkx.DiGraph or None
-        The search graph; its edges carry ``weight`` and, once checked, ``valid`` and
-        ``max_lambda``.
+        The search graph; its edges carry ``weight``, ``guess`` (the atlas's largest
+        ``lambda_max`` along the leg's straight line in the cube, 1/s) and, once checked,
+        ``valid`` and ``max_lambda``.
     reason : str or None
         Why there is no plan (which condition cut the start off from a goal); None when
         there is one.
@@ -316,7 +324,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
             continue
         out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads)
         for k, (u, v) in enumerate(hops):
-            arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=1e-6, atol=1e-9)
+            arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
             lam = float(out["max_lambda"][k])
             speed, acceleration = _path_limits(out, k, transient)
             ok = arrived and lam <= max_lambda and speed > 0 and acceleration > 0
