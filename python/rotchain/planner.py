@@ -94,7 +94,7 @@ class Plan:
     graph : networkx.DiGraph or None
         The search graph; its edges carry ``weight``, ``guess`` (the atlas's largest
         ``lambda_max`` along the leg's straight line in the cube, 1/s) and, once checked,
-        ``valid`` and ``max_lambda``.
+        ``valid``, ``max_lambda``, ``arrived`` and ``end`` (where the branch ended).
     reason : str or None
         Why there is no plan (which condition cut the start off from a goal); None when
         there is one.
@@ -329,7 +329,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
             speed, acceleration = _path_limits(out, k, transient)
             ok = arrived and lam <= max_lambda and speed > 0 and acceleration > 0
             edge = graph.edges[u, v]
-            edge.update(valid=ok, max_lambda=lam, arrived=arrived, path_limits=(float(speed), float(acceleration)))
+            edge.update(valid=ok, max_lambda=lam, arrived=arrived, end=tuple(float(x) for x in out["end"][k]), path_limits=(float(speed), float(acceleration)))
             if ok:
                 quasi_static[u, v] = weight(index[u], index[v], speed, acceleration)
                 for leg in range(legs):
