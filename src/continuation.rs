@@ -196,6 +196,11 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
     Ok(branch)
 }
 
+/// Relative error accepted in the slowest mode's rate: the gains need it to a few digits,
+/// and `lambda_max`'s 1e-13 made it half the cost of a structured check
+/// (`cargo bench --bench stability -- edge_check`).
+const SLOWEST_TOLERANCE: f64 = 1e-10;
+
 /// What following one candidate edge gave: the planner's expensive check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EdgeCheck {
@@ -258,7 +263,7 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
                 let (lambda, slowest, lag) = if model.structured() {
                     let search = Search::default();
                     let lag = velocity.as_ref().map(|v| spectrum::lag(&jac, v).map_or(f64::INFINITY, |x| largest_displacement(&x)));
-                    (spectrum::lambda_max(&jac, &search)?.lambda_max, spectrum::slowest(&jac, &search)?, lag)
+                    (spectrum::lambda_max(&jac, &search)?.lambda_max, spectrum::slowest(&jac, &Search { tolerance: SLOWEST_TOLERANCE, ..search })?, lag)
                 } else {
                     let dense = jac.dense();
                     let ev = eigenvalues(&dense)?;
