@@ -368,7 +368,8 @@ def _candidate_edges(near, C, ctrl, robot, lo, hi, neighbours, samples=16, chunk
     ``samples`` points. Returns the index arrays ``a, b``."""
     a = np.repeat(np.arange(near.shape[0]), near.shape[1])
     b = near.ravel()
-    ok = (lo < np.abs(C[a] - C[b])) & (np.abs(C[a] - C[b]) < hi)
+    dc = np.abs(C[a] - C[b])
+    ok = (lo < dc) & (dc < hi)
     a, b = a[ok], b[ok]
     s = np.linspace(0.0, 1.0, samples)[None, :, None]
     feasible = np.empty(a.size, dtype=bool)
@@ -389,13 +390,12 @@ def _lambda_along(atlas, cube, a, b, samples=9):
 
     if a.size == 0:
         return np.zeros(0)
-    axes = (atlas.Lbar, atlas.Tbar, atlas.c)
-    # An axis of one point has nothing to interpolate along: repeat it.
-    axes = tuple(ax if ax.size > 1 else np.array([ax[0], ax[0] + 1.0]) for ax in axes)
-    values = atlas.lambda_max
+    axes, values = [], atlas.lambda_max
     for k, ax in enumerate((atlas.Lbar, atlas.Tbar, atlas.c)):
+        # An axis of one point has nothing to interpolate along: repeat it.
         if ax.size == 1:
-            values = np.concatenate([values, values], axis=k)
+            ax, values = np.array([ax[0], ax[0] + 1.0]), np.concatenate([values, values], axis=k)
+        axes.append(ax)
     at = RegularGridInterpolator(axes, values, bounds_error=False, fill_value=None)
     s = np.linspace(0.0, 1.0, samples)[None, :, None]
     points = cube[a, None, :] + s * (cube[b] - cube[a])[:, None, :]
