@@ -262,7 +262,7 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
                 });
                 let (lambda, slowest, lag) = if model.structured() {
                     let search = Search::default();
-                    let lag = velocity.as_ref().map(|v| spectrum::lag(&jac, v).map_or(f64::INFINITY, |x| largest_displacement(&x)));
+                    let lag = velocity.as_ref().map(|v| spectrum::lag(&jac, v).map(|x| x.map_or(f64::INFINITY, |x| largest_displacement(&x)))).transpose()?;
                     (spectrum::lambda_max(&jac, &search)?.lambda_max, spectrum::slowest(&jac, &Search { tolerance: SLOWEST_TOLERANCE, ..search })?, lag)
                 } else {
                     let dense = jac.dense();

@@ -679,13 +679,16 @@ pub fn slowest(jac: &JacobianBlocks, search: &Search) -> Result<f64> {
 
 /// The position part of `J^-1 (a, 0)`, `-K^-1 D a` (from `J (x, v) = (v, K x + D v)`),
 /// for positions `a` (`3 n` entries, node by node): the steady deviation of a chain whose
-/// equilibrium moves at velocity `a`. `None` where `K` is singular (at a fold).
-pub fn lag(jac: &JacobianBlocks, a: &[f64]) -> Option<Vec<f64>> {
+/// equilibrium moves at velocity `a`. `None` where `K` is singular (at a fold); an error
+/// when `a` does not have `3 n` entries.
+pub fn lag(jac: &JacobianBlocks, a: &[f64]) -> Result<Option<Vec<f64>>> {
+    let n = jac.nodes();
+    crate::error::check_count("a.len()", a.len(), 3 * n, 3 * n)?;
     // Q(0) = -K, so x = Q(0)^-1 D a.
-    let lu = BandLu::new(jac, 0.0)?;
+    let Some(lu) = BandLu::new(jac, 0.0) else { return Ok(None) };
     let mut x: Vec<f64> = (0..a.len()).map(|k| (0..3).map(|c| jac.d[k / 3][(k % 3, c)] * a[3 * (k / 3) + c]).sum()).collect();
     lu.solve(&mut x);
-    Some(x)
+    Ok(Some(x))
 }
 
 #[cfg(test)]
@@ -744,7 +747,8 @@ mod tests {
                 // J (x, a) = (a, K x + D a) = (a, 0) for x the lag of a.
                 let n = jac.nodes();
                 let a = start_vector::<f64>(3 * n);
-                let x = lag(&jac, &a).unwrap();
+                let x = lag(&jac, &a).unwrap().unwrap();
+                assert!(lag(&jac, &a[1..]).is_err());
                 let state: Vec<f64> = x.iter().chain(&a).copied().collect();
                 let scale = (0..6 * n).map(|r| (0..6 * n).map(|c| (dense[(r, c)] * state[c]).abs()).sum::<f64>()).fold(0.0, f64::max);
                 for r in 0..6 * n {
