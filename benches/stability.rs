@@ -61,7 +61,7 @@ fn bench(cr: &mut Criterion) {
     for n in [20usize, 40, 80] {
         for (name, solver) in [("dense", Eigensolver::Dense), ("structured", Eigensolver::Structured)] {
             let model = LumpedModel::new(chain, n, PAPER_STIFFNESS, Some(Air::default())).unwrap().solved_by(solver);
-            g.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| bch.iter(|| check_edges(&model, black_box(&[(a, target)]), &Options::default(), &tol)));
+            g.bench_with_input(BenchmarkId::new(name, n), &n, |bch, _| bch.iter(|| check_edges(&model, black_box(&[(a, target)]), &Options::default(), &tol, f64::INFINITY)));
         }
     }
     g.finish();

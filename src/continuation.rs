@@ -196,9 +196,8 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
     Ok(branch)
 }
 
-/// Relative error accepted in the slowest mode's rate: the gains need it to a few digits,
-/// and `lambda_max`'s 1e-13 made it half the cost of a structured check
-/// (`cargo bench --bench stability -- edge_check`).
+/// Relative error accepted in the slowest mode's rate where `lambda_max`'s run at the
+/// origin did not converge it and a run of its own must: the gains need it to a few digits.
 const SLOWEST_TOLERANCE: f64 = 1e-10;
 
 /// What following one candidate edge gave: the planner's expensive check.
@@ -208,7 +207,8 @@ pub struct EdgeCheck {
     pub outcome: Outcome,
     /// The last configuration reached.
     pub end: Point,
-    /// The largest `lambda_max` of `model` along the branch, 1/s.
+    /// The largest `lambda_max` of `model` along the branch, 1/s; for a leg given up on,
+    /// the first above `give_up_above`, from where the rest of it went unevaluated.
     pub max_lambda: f64,
     /// Points along the branch.
     pub points: usize,
@@ -225,7 +225,9 @@ pub struct EdgeCheck {
 
 /// Follows each edge (from a configuration along the straight control segment to a target
 /// control `(r, omega, h)`, `r` signed) and evaluates `lambda_max` and the quasi-static gains along
-/// it; edges in parallel on the current rayon pool, each computed alone.
+/// it; edges in parallel on the current rayon pool, each computed alone. A leg whose
+/// `lambda_max` passes `give_up_above` fails the planner's check there, so its evaluation
+/// stops (`f64::INFINITY` evaluates every leg whole).
 ///
 /// The gains come from the linearised dynamics `e' = J e - Y'` of the deviation `e` from
 /// the moving equilibrium `Y(s(t)) = (X(s), 0)` (node positions `X`, velocities zero in the
@@ -242,20 +244,24 @@ pub struct EdgeCheck {
 /// changes over a period of the slowest mode, `slowest`.)
 /// Near a fold `J` becomes singular and both gains grow without bound, as quasi-statics
 /// fails there.
-pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &Options, tol: &Tolerance) -> Result<Vec<EdgeCheck>> {
+pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &Options, tol: &Tolerance, give_up_above: f64) -> Result<Vec<EdgeCheck>> {
     edges
         .par_iter()
         .enumerate()
         .map(|(i, (start, target))| {
             let br = follow(&model.chain, start, &[*target], options, tol).map_err(|e| e.at_element(i))?;
-            let equilibria = br.points.iter().map(|p| model.equilibrium(p)).collect::<Result<Vec<_>>>()?;
+            // Equilibria as the points are reached: a leg given up on needs no more.
+            let mut equilibria = Vec::with_capacity(br.points.len());
             let (mut max_lambda, mut lag_gain, mut transient_gain, mut slowest_all) = (f64::NEG_INFINITY, 0.0f64, 0.0f64, f64::INFINITY);
             for (k, p) in br.points.iter().enumerate() {
+                let (a, b) = (k.saturating_sub(1), (k + 1).min(br.points.len() - 1));
+                while equilibria.len() <= b {
+                    equilibria.push(model.equilibrium(&br.points[equilibria.len()])?);
+                }
                 let jac = model.blocks_from(&equilibria[k], p)?;
                 // The shape's velocity along the branch, per unit path parameter, by
                 // central differences.
                 let velocity = (br.points.len() > 1).then(|| {
-                    let (a, b) = (k.saturating_sub(1), (k + 1).min(br.points.len() - 1));
                     let dt = br.t[b] - br.t[a];
                     let (xa, xb) = (&equilibria[a].positions, &equilibria[b].positions);
                     (0..3 * jac.nodes()).map(|j| (xb[1 + j / 3][j % 3] - xa[1 + j / 3][j % 3]) / dt).collect::<Vec<f64>>()
@@ -263,7 +269,12 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
                 let (lambda, slowest, lag) = if model.structured() {
                     let search = Search::default();
                     let lag = velocity.as_ref().map(|v| spectrum::lag(&jac, v).map(|x| x.map_or(f64::INFINITY, |x| largest_displacement(&x)))).transpose()?;
-                    (spectrum::lambda_max(&jac, &search)?.lambda_max, spectrum::slowest(&jac, &Search { tolerance: SLOWEST_TOLERANCE, ..search })?, lag)
+                    let rightmost = spectrum::lambda_max(&jac, &search)?;
+                    let slowest = match rightmost.slowest {
+                        Some(rate) => rate,
+                        None => spectrum::slowest(&jac, &Search { tolerance: SLOWEST_TOLERANCE, ..search })?,
+                    };
+                    (rightmost.lambda_max, slowest, lag)
                 } else {
                     let dense = jac.dense();
                     let ev = eigenvalues(&dense)?;
@@ -274,6 +285,9 @@ pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &O
                     (ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max), ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min), lag)
                 };
                 max_lambda = max_lambda.max(lambda);
+                if max_lambda > give_up_above {
+                    break;
+                }
                 slowest_all = slowest_all.min(slowest);
                 if let (Some(v), Some(lag)) = (&velocity, lag) {
                     lag_gain = lag_gain.max(lag);
@@ -433,7 +447,7 @@ mod tests {
         let taut = chain.point(3.0, 2.0, 0.3).unwrap();
         let [r, omega, h] = controls(&chain, &taut);
         let edges = [(a, controls(&chain, &b)), (taut, [r + 0.3, omega, h])];
-        let checks = check_edges(&model, &edges, &Options::default(), &tol).unwrap();
+        let checks = check_edges(&model, &edges, &Options::default(), &tol, f64::INFINITY).unwrap();
         assert_eq!(checks[0].outcome, Outcome::Reached);
         assert!((checks[0].end.tbar - b.tbar).abs() < 1e-8 && (checks[0].end.c - b.c).abs() < 1e-8);
         let br = follow(&chain, &a, &[controls(&chain, &b)], &Options::default(), &tol).unwrap();
@@ -444,6 +458,11 @@ mod tests {
         let slowest = br.points.iter().map(|p| eigenvalues(&model.equilibrium_jacobian(p).unwrap()).unwrap().iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min)).fold(f64::INFINITY, f64::min);
         assert_eq!(c.slowest, slowest);
         assert_eq!(checks[1].outcome, Outcome::LeftCube);
+        // Given up on above 1/s, the unstable leg stops at its first point above; a bound
+        // it never passes changes nothing.
+        let given_up = check_edges(&model, &edges[..1], &Options::default(), &tol, 1.0).unwrap()[0];
+        assert!(lam > 1.0 && given_up.max_lambda > 1.0 && given_up.max_lambda <= lam, "{} {lam}", given_up.max_lambda);
+        assert_eq!(check_edges(&model, &edges[..1], &Options::default(), &tol, lam).unwrap()[0], checks[0]);
     }
 
     #[test]
@@ -455,7 +474,7 @@ mod tests {
         let structured = dense.solved_by(Eigensolver::Structured);
         let legs = [((10.0, 2.0, 0.5), (11.0, 2.3, 0.55)), ((3.0, 2.0, 0.3), (3.4, 2.1, 0.42))];
         let edges: Vec<_> = legs.iter().map(|&((l, t, c), (l2, t2, c2))| (chain.point(l, t, c).unwrap(), controls(&chain, &chain.point(l2, t2, c2).unwrap()))).collect();
-        let (d, s) = (check_edges(&dense, &edges, &Options::default(), &tol).unwrap(), check_edges(&structured, &edges, &Options::default(), &tol).unwrap());
+        let (d, s) = (check_edges(&dense, &edges, &Options::default(), &tol, f64::INFINITY).unwrap(), check_edges(&structured, &edges, &Options::default(), &tol, f64::INFINITY).unwrap());
         for (d, s) in d.iter().zip(&s) {
             assert_eq!((d.outcome, d.end, d.points), (s.outcome, s.end, s.points));
             assert!((d.max_lambda - s.max_lambda).abs() < 1e-6, "{} {}", d.max_lambda, s.max_lambda);

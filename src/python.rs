@@ -420,8 +420,9 @@ impl PyLumpedModel {
 
     /// The planner's edge checks: from each `starts` row `(Lbar, Tbar, c)` along the straight
     /// control segment to the `targets` row `(r, omega, h)` (`r` signed); a dict with `outcome` (list of
-    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`, `slowest`.
-    #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, threads=None))]
+    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`, `slowest`;
+    /// a leg's eigenvalues stop at its first point over `give_up_above`.
+    #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, give_up_above, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn check_edges<'py>(
         &self,
@@ -432,6 +433,7 @@ impl PyLumpedModel {
         tbar_max: f64,
         rtol: f64,
         atol: f64,
+        give_up_above: f64,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (s, t) = (starts.as_array(), targets.as_array());
@@ -448,7 +450,7 @@ impl PyLumpedModel {
                 .map(|(i, (p, w))| Ok((model.chain.point(p[0], p[1], p[2]).map_err(|e| e.at_element(i))?, *w)))
                 .collect::<Result<Vec<_>>>()?;
             let options = Options { max_step, min_step: 1e-7 * max_step, tbar_max };
-            on_threads(threads, || check_edges(&model, &edges, &options, &tol))
+            on_threads(threads, || check_edges(&model, &edges, &options, &tol, give_up_above))
         })?;
         let d = PyDict::new(py);
         d.set_item("outcome", checks.iter().map(|c| outcome_name(c.outcome)).collect::<Vec<_>>())?;

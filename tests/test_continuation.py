@@ -78,6 +78,14 @@ def test_edge_checks_agree_with_following_each_edge(chain):
         assert out["outcome"][i] == br.outcome and out["points"][i] == br.t.size
         assert out["max_lambda"][i] == br.lambda_max.max()
         assert np.allclose(out["end"][i], br.end, rtol=1e-12)
+    # Given up on above 1/s, a leg stops at its first point above (the first leg passes
+    # it); the others are evaluated whole.
+    given_up = check_edges(model, starts, targets, give_up_above=1.0)["max_lambda"]
+    assert out["max_lambda"][0] > 1.0
+    for whole, cut in zip(out["max_lambda"], given_up):
+        assert cut == whole if whole <= 1.0 else 1.0 < cut <= whole
+    with pytest.raises(ValueError, match="give_up_above"):
+        check_edges(model, starts, targets, give_up_above=np.nan)
     with pytest.raises(ValueError, match="rows of 3"):
         check_edges(model, [(10.0, 2.0, 0.5)], [(0.01, 10.0)])
     with pytest.raises(ValueError, match="element 0"):

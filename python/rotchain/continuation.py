@@ -91,7 +91,7 @@ def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=2
     return Branch(np.asarray(t), L, T, c, q["r"], q["omega"], q["h"], lam, outcome)
 
 
-def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=None, rtol=1e-10, atol=1e-12) -> dict:
+def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=None, rtol=1e-10, atol=1e-12, give_up_above=np.inf) -> dict:
     """The planner's expensive edge check, for many edges in parallel (Rust, without the
     GIL): from each configuration ``starts[i]`` (rows ``(Lbar, Tbar, c)``) the controls move
     straight to ``targets[i]`` (rows ``(r, omega, h)``, ``r`` signed as in :func:`follow`),
@@ -100,7 +100,9 @@ def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=No
 
     Returns a dict: ``outcome`` (list of ``"reached"``, ``"fold"``, ``"left the cube"``),
     ``end`` (the last configurations, shape ``(n, 3)``), ``max_lambda`` (1/s) and ``points``
-    (how many configurations each branch has).
+    (how many configurations each branch has). A leg whose ``lambda_max`` exceeds
+    ``give_up_above`` (1/s) is not evaluated beyond that point: its ``max_lambda`` is that
+    first value above, a lower bound of its own (the planner's check has failed).
 
     >>> from rotchain import Chain, LumpedModel
     >>> chain = Chain()
@@ -115,4 +117,6 @@ def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=No
         threads = int(threads)
         if threads < 1:
             raise ValueError(f"threads = {threads} is outside its allowed range [1, ...]")
-    return model._core.check_edges(starts, targets, float(max_step), float(Tbar_max), float(rtol), float(atol), threads)
+    if np.isnan(give_up_above):
+        raise ValueError("give_up_above = nan must be a number of 1/s (inf evaluates every leg whole)")
+    return model._core.check_edges(starts, targets, float(max_step), float(Tbar_max), float(rtol), float(atol), float(give_up_above), threads)

@@ -94,7 +94,9 @@ class Plan:
     graph : networkx.DiGraph or None
         The search graph; its edges carry ``weight``, ``guess`` (the atlas's largest
         ``lambda_max`` along the leg's straight line in the cube, 1/s) and, once checked,
-        ``valid``, ``max_lambda``, ``arrived`` and ``end`` (where the branch ended).
+        ``valid``, ``max_lambda``, ``arrived`` and ``end`` (where the branch ended). The
+        check of a leg stops at its first point over ``max_lambda``: there ``max_lambda``
+        is that point's.
     reason : str or None
         Why there is no plan (which condition cut the start off from a goal); None when
         there is one.
@@ -322,11 +324,12 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
                 if u != source and v != sink and u[1] == v[1]:
                     d["weight"] = quasi_static.get((u[0], v[0]), graph.edges[u[0], v[0]]["weight"])
             continue
-        out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads)
+        out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads, give_up_above=max_lambda)
         for k, (u, v) in enumerate(hops):
             arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
             lam = float(out["max_lambda"][k])
-            speed, acceleration = _path_limits(out, k, transient)
+            # A leg given up on over max_lambda was not evaluated to its end: no gains.
+            speed, acceleration = _path_limits(out, k, transient) if lam <= max_lambda else (0.0, 0.0)
             ok = arrived and lam <= max_lambda and speed > 0 and acceleration > 0
             edge = graph.edges[u, v]
             edge.update(valid=ok, max_lambda=lam, arrived=arrived, end=tuple(float(x) for x in out["end"][k]), path_limits=(float(speed), float(acceleration)))
