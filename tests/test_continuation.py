@@ -84,8 +84,9 @@ def test_edge_checks_agree_with_following_each_edge(chain):
     assert out["max_lambda"][0] > 1.0
     for whole, cut in zip(out["max_lambda"], given_up):
         assert cut == whole if whole <= 1.0 else 1.0 < cut <= whole
-    with pytest.raises(ValueError, match="give_up_above"):
-        check_edges(model, starts, targets, give_up_above=np.nan)
+    for bad in (np.nan, "high"):
+        with pytest.raises(ValueError, match="give_up_above"):
+            check_edges(model, starts, targets, give_up_above=bad)
     with pytest.raises(ValueError, match="rows of 3"):
         check_edges(model, [(10.0, 2.0, 0.5)], [(0.01, 10.0)])
     with pytest.raises(ValueError, match="element 0"):

@@ -117,6 +117,10 @@ def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=No
         threads = int(threads)
         if threads < 1:
             raise ValueError(f"threads = {threads} is outside its allowed range [1, ...]")
-    if np.isnan(give_up_above):
-        raise ValueError("give_up_above = nan must be a number of 1/s (inf evaluates every leg whole)")
-    return model._core.check_edges(starts, targets, float(max_step), float(Tbar_max), float(rtol), float(atol), float(give_up_above), threads)
+    try:
+        bound = float(give_up_above)
+    except (TypeError, ValueError):
+        bound = np.nan
+    if np.isnan(bound):
+        raise ValueError(f"give_up_above = {give_up_above!r} must be a number of 1/s (inf evaluates every leg whole)")
+    return model._core.check_edges(starts, targets, float(max_step), float(Tbar_max), float(rtol), float(atol), bound, threads)
