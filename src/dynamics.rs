@@ -242,10 +242,14 @@ impl LumpedModel {
         LumpedModel { eigensolver, ..self }
     }
 
-    /// The same model with another number of links.
+    /// The same chain with another number of links. The link stiffness scales with their
+    /// number, so the chain's axial stiffness `k l0` (N) stays as it is. Kept per link, the
+    /// chain would stretch more with every link added, and a convergence study would
+    /// compare different chains: near the axis, where stretch and sag compare, verdicts
+    /// then drift as `sqrt(N)`.
     pub fn with_links(&self, links: usize) -> Result<Self> {
         crate::error::check_count("links", links, 2, crate::lumped::MAX_LINKS)?;
-        Ok(LumpedModel { links, ..*self })
+        Ok(LumpedModel { links, stiffness: self.stiffness * links as f64 / self.links as f64, ..*self })
     }
 
     /// Whether the model's eigensolver works on the block structure at its number of links.

@@ -134,7 +134,9 @@ mod tests {
         let p = m.chain.point(3.0, 2.0, 0.3).unwrap();
         let bow = converged_record(&m, &p, &tol, &conv).unwrap();
         assert_eq!((bow.links, bow.converged), (20, true));
-        let at20 = LumpedModel::new(m.chain, 20, PAPER_STIFFNESS, m.air).unwrap();
+        // The same chain at 20 links: its links twice as stiff, each half as long.
+        let at20 = m.with_links(20).unwrap();
+        assert_eq!(at20.stiffness, 2.0 * PAPER_STIFFNESS);
         assert_eq!(bow.record, record(&at20, &p, &tol).unwrap());
         // A boundary layer that 10 links miss (MODEL.md): the verdict or lambda_max moves on.
         let q = m.chain.point(12.0, 0.42, 0.15).unwrap();

@@ -16,10 +16,12 @@ from rotchain.planner import quasi_static_trajectory
 
 
 def model(chain, links, fixed_axial=True):
-    """The lumped model with ``links`` links of the paper's chain, whose axial stiffness is
-    that of the paper's 10 links (``k l0`` held), or with the paper's link stiffness kept per
-    link, the chain softening as links are added."""
-    return rotchain.LumpedModel(chain, links=links, stiffness=PAPER_STIFFNESS * (links / 10 if fixed_axial else 1))
+    """The paper's 10-link model with ``links`` links: the same chain (``with_links`` holds
+    its axial stiffness ``k l0``), or with the paper's link stiffness kept per link, the
+    chain softening as links are added."""
+    if fixed_axial:
+        return rotchain.LumpedModel(chain, links=10).with_links(links)
+    return rotchain.LumpedModel(chain, links=links, stiffness=PAPER_STIFFNESS)
 
 
 def widest_passage(m, Lbar=10.0, Tbar=0.42):

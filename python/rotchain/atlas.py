@@ -144,10 +144,12 @@ class Atlas:
         m = self.metadata
         conv = m.get("converge")
         links = f"{m['links']} links" if not conv else f"links doubled per point from {m['links']} up to {conv['max_links']}"
+        # Doubled links hold the chain's axial stiffness (LumpedModel.with_links).
+        stiffness = f"stiffness {m['stiffness']:g} N/m" + (f" at {m['links']} links, scaled with them" if conv else "")
         lines = [
             f"grid {self.shape[0]} x {self.shape[1]} x {self.shape[2]} = {self.lambda_max.size} configurations: "
             f"Lbar {self.Lbar[0]:g}..{self.Lbar[-1]:g}, Tbar {self.Tbar[0]:g}..{self.Tbar[-1]:g}, c {self.c[0]:g}..{self.c[-1]:g}",
-            f"lumped model: {links}, stiffness {m['stiffness']:g} N/m, air {m['air'] if m['air'] else 'none'}, "
+            f"lumped model: {links}, {stiffness}, air {m['air'] if m['air'] else 'none'}, "
             f"linearised about the {m.get('equilibrium', 'drag-free')} equilibrium, lambda_max by the {m.get('eigensolver', 'dense')} eigensolver",
         ]
         if "seconds" in m:

@@ -290,7 +290,7 @@ def parser() -> argparse.ArgumentParser:
     pl.set_defaults(run=_plan)
     si = sub.add_parser("simulate", help="simulate a plan's execution in the time domain")
     si.add_argument("plan", help="plan file from rotchain plan")
-    si.add_argument("--links", type=int, help="links of the simulated chain (default: the plan's)")
+    si.add_argument("--links", type=int, help="links of the simulated chain (default: the plan's); the same chain, its link stiffness scaled with their number")
     si.add_argument("--output-dt", type=float, default=0.02, help="seconds between saved frames")
     si.add_argument("-o", "--output", required=True, help="run file (.npz)")
     si.add_argument("--figures", metavar="DIR")

@@ -69,10 +69,10 @@ def model_of(source) -> LumpedModel:
     chain = Chain(ch["length"], ch["density"], ch["diameter"], ch["g"], ch["fixed_end"])
     air = None if m["air"] is None else Air(**m["air"])
     per_point = getattr(source, "links", None)
-    links = m["links"] if per_point is None else int(np.max(per_point))
-    return LumpedModel(
-        chain, links=links, stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto")
+    model = LumpedModel(
+        chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto")
     )
+    return model if per_point is None else model.with_links(int(np.max(per_point)))
 
 
 @dataclass(eq=False)
@@ -233,7 +233,7 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
         raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
     model = model_of(atlas) if model is None else model
     described = {k: atlas.metadata[k] for k in ("chain", "air", "links", "stiffness")}
-    described.update(links=model.links, equilibrium=model.equilibrium_kind)
+    described.update(links=model.links, stiffness=model.stiffness, equilibrium=model.equilibrium_kind)
     length = float(atlas.metadata["chain"]["length"])
     usable = atlas.stable & atlas.feasible(robot)
     goals = goal if isinstance(goal, list) else [goal]

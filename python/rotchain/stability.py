@@ -100,8 +100,16 @@ class LumpedModel:
         )
 
     def with_links(self, links: int) -> LumpedModel:
-        """The same model with another number of links."""
-        return LumpedModel(self.chain, links, self.stiffness, self.air, self.equilibrium_kind, self.eigensolver)
+        """The same chain with another number of links: the link stiffness scales with
+        their number, so the chain's axial stiffness ``stiffness * length / links`` (N)
+        stays as it is, and a convergence study compares the same chain.
+
+        >>> from rotchain import Chain
+        >>> LumpedModel(Chain(), links=10, stiffness=1e6).with_links(40).stiffness
+        4000000.0
+        """
+        links = _count("links", links, 2)
+        return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver)
 
     def equilibrium(self, Lbar, Tbar, c) -> LumpedEquilibrium:
         """The equilibrium the model is linearised about at ``(Lbar, Tbar, c)``: the
