@@ -1,11 +1,9 @@
 """The way from the first rotation mode into the second, for the paper's chain and robot.
-At ``Tbar = 0.42``, the smallest of the paper's grid, an unstable band parts the stable
-regions of the two modes (at ``Lbar`` 8 and 13), with ``lambda_max`` near 1.7 1/s however
-many links resolve it.
-Only shapes within tens of microns of the axis pass it with ``lambda_max <= 1``: there the
-chain's elastic stretch outweighs its sag. In simulation, crossing the band leaves the
-chain oscillating by a centimetre, and the robot cannot keep it near the axis to pass
-below it."""
+At ``Tbar = 0.42`` an unstable band parts the stable regions of the two modes (at ``Lbar``
+8 and 13), with ``lambda_max`` near 1.7 1/s however many links resolve it. Only shapes
+within tens of microns of the axis pass it with ``lambda_max <= 1``: there the chain's
+elastic stretch outweighs its sag. In simulation, crossing the band leaves the chain
+oscillating by a centimetre, and the robot cannot keep it near the axis to pass below it."""
 
 import numpy as np
 import pytest
@@ -59,8 +57,9 @@ def test_only_shapes_within_microns_of_the_axis_pass_the_band(chain):
 
 def test_crossing_the_band_leaves_the_chain_off_the_second_mode(chain):
     """The leg from the first mode straight across the band to a stable second-mode
-    configuration arrives on its branch, but passes lambda_max 2.2 1/s; executed as fast as
-    the robot allows, the chain reaches the goal oscillating by a centimetre."""
+    configuration arrives on its branch, but passes lambda_max 2.2 1/s; executed in the
+    4.1 s that keep it quasi-static, the chain reaches the goal oscillating by a centimetre
+    (the 2.7 s the robot allows at most give the same)."""
     m = rotchain.LumpedModel(chain, links=10)
     a, b = (8.0, 0.42, 0.2), (13.0, 0.42, 0.32)
     q = chain.configuration(*b)
@@ -75,9 +74,9 @@ def test_crossing_the_band_leaves_the_chain_off_the_second_mode(chain):
 
 
 def test_the_near_straight_passage_fails_in_simulation(chain):
-    """Closing the first mode's bow to 27 um from the axis, spinning up through the band and opening into
-    the second mode keeps lambda_max below 0.5 1/s on the branch (with legs that break the
-    paper's dc > 0.1). The robot cannot execute it: the first legs leave the chain
+    """Closing the first mode's bow to 27 um from the axis, spinning up through the band
+    and opening into the second mode keeps lambda_max below 0.5 1/s on the branch (with
+    legs that break the paper's dc > 0.1). The robot cannot execute it: the first legs leave the chain
     oscillating by millimetres, a hundred times the planned shapes near the axis."""
     m = rotchain.LumpedModel(chain, links=10)
     way = [(8.0, 0.42, c) for c in (0.2, 0.1, 0.05, 0.02, 0.008, 0.003, 0.001)] + [(10.5, 0.42, 0.001), (12.75, 0.42, 0.001), (13.0, 0.42, 0.05), (13.0, 0.42, 0.2)]
@@ -88,5 +87,5 @@ def test_the_near_straight_passage_fails_in_simulation(chain):
     first = sim.t <= trajectory["waypoint_times"][1]
     assert sim.distance[first].max() > 1e-3             # m; measured 2.1 mm
     hold = sim.t >= trajectory["waypoint_times"][-1]
-    assert sim.distance[hold].max() > 5e-3              # m; measured 8.6 mm
+    assert sim.distance[hold].max() > 5e-3              # m; measured 8.7 mm
     assert set(sim.lobes[hold]) != {2}                  # measured 1 to 4 lobes
