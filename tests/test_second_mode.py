@@ -2,8 +2,8 @@
 At ``Tbar = 0.42`` an unstable band parts the stable regions of the two modes (at ``Lbar``
 8 and 13), with ``lambda_max`` near 1.7 1/s however many links resolve it. Only shapes
 within tens of microns of the axis pass it with ``lambda_max <= 1``: there the chain's
-elastic stretch outweighs its sag. In simulation, crossing the band leaves the chain
-oscillating by a centimetre, and the robot cannot keep it near the axis to pass below it."""
+elastic stretch outweighs its sag. In simulation a slow, quasi-static crossing of the band
+ends in disarray, while one as fast as the robot allows keeps the second mode's lobes."""
 
 import numpy as np
 import pytest
@@ -55,37 +55,53 @@ def test_only_shapes_within_microns_of_the_axis_pass_the_band(chain):
     assert softening[2] / softening[1] == pytest.approx(2.0, rel=0.1)
 
 
-def test_crossing_the_band_leaves_the_chain_off_the_second_mode(chain):
-    """The leg from the first mode straight across the band to a stable second-mode
-    configuration arrives on its branch, but passes lambda_max 2.2 1/s; executed in the
-    4.1 s that keep it quasi-static, the chain reaches the goal oscillating by a centimetre
-    (the 2.7 s the robot allows at most give the same)."""
-    m = rotchain.LumpedModel(chain, links=10)
+def held_after(m, way, transient):
+    """Simulates the quasi-static execution of the legs through ``way`` (timed for
+    ``transient``, m), held 5 s at the end: the largest distance from the planned shape
+    during the hold (m), and the lobes the chain shows then."""
+    trajectory = quasi_static_trajectory(m, rotchain.Manipulator.paper(), way, hold=[0.0] * (len(way) - 1) + [5.0], transient=transient)
+    sim = rotchain.simulate(m, way[0], trajectory, output_dt=0.1)
+    hold = sim.t >= trajectory["waypoint_times"][-1]
+    return sim.distance[hold].max(), set(sim.lobes[hold].tolist())
+
+
+def test_crossing_the_band_slowly_fails_and_quickly_keeps_the_second_modes_lobes(chain):
+    """At 40 links the leg from the first mode straight across the band arrives on its
+    branch but passes lambda_max 1.6 1/s. Timed to stay within 0.2 mm of its branch (23 s),
+    the chain grows off it and ends in disarray, where a stable leg timed alike keeps to
+    it; crossed as fast as the robot allows (2.7 s), it holds the second mode's two lobes."""
+    m = rotchain.LumpedModel(chain, links=40)
     a, b = (8.0, 0.42, 0.2), (13.0, 0.42, 0.32)
     q = chain.configuration(*b)
     branch = rotchain.follow(chain, a, [(q.r, q.omega, q.h)], model=m)
     assert branch.outcome == "reached" and np.allclose(branch.end, b, rtol=1e-6)
-    assert 2.0 < branch.lambda_max.max() < 2.5          # 1/s; measured 2.22
-    trajectory = quasi_static_trajectory(m, rotchain.Manipulator.paper(), [a, b], hold=[0.0, 5.0])
-    sim = rotchain.simulate(m, a, trajectory, output_dt=0.05)
-    hold = sim.t >= trajectory["waypoint_times"][-1]
-    assert sim.distance[hold].max() > 5e-3              # m; measured 14 mm
-    assert set(sim.lobes[hold]) != {2}                  # measured 1 to 5 lobes
+    assert 1.5 < branch.lambda_max.max() < 1.8            # 1/s; measured 1.61
+    stable, lobes = held_after(m, [a, (8.0, 0.42, 0.1)], 2e-4)
+    assert stable < 0.5e-3 and lobes == {1}                # m; measured 0.09 mm
+    slow, lobes = held_after(m, [a, b], 2e-4)
+    assert slow > 5e-3 and lobes != {2}                    # m; measured 12.6 mm, 1 to 19 lobes
+    fast, lobes = held_after(m, [a, b], 3e-2)
+    assert lobes == {2} and fast < 0.5 * slow              # measured 4.6 mm
 
 
-def test_the_near_straight_passage_fails_in_simulation(chain):
-    """Closing the first mode's bow to 27 um from the axis, spinning up through the band
-    and opening into the second mode keeps lambda_max below 0.5 1/s on the branch (with
-    legs that break the paper's dc > 0.1). The robot cannot execute it: the first legs leave the chain
-    oscillating by millimetres, a hundred times the planned shapes near the axis."""
-    m = rotchain.LumpedModel(chain, links=10)
-    way = [(8.0, 0.42, c) for c in (0.2, 0.1, 0.05, 0.02, 0.008, 0.003, 0.001)] + [(10.5, 0.42, 0.001), (12.75, 0.42, 0.001), (13.0, 0.42, 0.05), (13.0, 0.42, 0.2)]
-    trajectory = quasi_static_trajectory(m, rotchain.Manipulator.paper(), way, hold=[0.0] * (len(way) - 1) + [5.0])
-    assert np.nanmax(trajectory["lambda_max"]) < 0.5     # 1/s; measured 0.46
-    assert chain.configuration(*way[0]).lobes == 1 and chain.configuration(*way[-1]).lobes == 2
-    sim = rotchain.simulate(m, way[0], trajectory, output_dt=0.05)
-    first = sim.t <= trajectory["waypoint_times"][1]
-    assert sim.distance[first].max() > 1e-3             # m; measured 2.1 mm
-    hold = sim.t >= trajectory["waypoint_times"][-1]
-    assert sim.distance[hold].max() > 5e-3              # m; measured 8.7 mm
-    assert set(sim.lobes[hold]) != {2}                  # measured 1 to 4 lobes
+def test_ten_links_misplace_the_chain_near_the_axis(chain):
+    """Near the axis the controls barely pin the configuration, so the lumped chain the
+    robot holds at a configuration's (continuous) controls is another one: at 10 links
+    (8, 0.42, 0.2) is held as (8, 0.27, 0.26), which is unstable; at 40 links as
+    (8, 0.41, 0.20), stable like the planned one. Simulations at 10 links go astray there."""
+    from scipy.optimize import least_squares
+
+    p = (8.0, 0.42, 0.2)
+    q = chain.configuration(*p)
+    held = {}
+    for n in (10, 40):
+        def top_miss(x):
+            return (chain.lumped(p[0], x[0], x[1], links=n).positions[-1][[0, 2]] - [q.r, q.h]) / 1e-3
+
+        fit = least_squares(top_miss, [p[1], p[2]], bounds=([1e-3, 1e-4], [50.0, 0.9999]), xtol=1e-14, ftol=1e-14)
+        assert np.abs(fit.fun).max() < 1e-8                # mm: the top where the robot holds it
+        held[n] = (fit.x, rotchain.LumpedModel(chain, links=n).lambda_max(p[0], *fit.x))
+    m10 = rotchain.LumpedModel(chain, links=10)
+    assert m10.lambda_max(*p) <= 0 < held[10][1]             # 1/s; measured 0.23 held
+    assert abs(held[10][0][0] - p[1]) > 0.1                 # Tbar; measured 0.27
+    assert abs(held[40][0][0] - p[1]) < 0.02 and held[40][1] <= 1e-6
