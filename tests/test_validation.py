@@ -74,6 +74,12 @@ def test_bad_lumped_parameters(chain, kwargs, name):
         chain.lumped(3.0, 1.0, 0.3, **kwargs)
 
 
+@pytest.mark.parametrize("links", [1, -3, 2.5, "many", np.nan])
+def test_bad_links_for_the_same_chain(chain, links):
+    with pytest.raises(ValueError, match="links"):
+        rotchain.LumpedModel(chain).with_links(links)
+
+
 @pytest.mark.parametrize(
     "kwargs, name",
     [
