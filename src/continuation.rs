@@ -125,6 +125,17 @@ fn det(s: &Sensitivity) -> f64 {
     s.drho_dtbar * s.dz_dc - s.drho_dc * s.dz_dtbar
 }
 
+/// `det d(r, h) / d(Tbar, c)` at fixed `Lbar` (m^2): how the controls that hold a
+/// configuration change with it. It vanishes on a fold, where [`follow`] stops; a
+/// quasi-static path cannot take the chain across one, so configurations on either side
+/// of a fold surface of the cube (its sign differs) are reached from each other only by a
+/// jump.
+pub fn fold_determinant(chain: &Chain, p: &Point, tol: &Tolerance) -> Result<f64> {
+    // The controls are the dimensionless top's, scaled by L / Lbar.
+    let scale = chain.length / p.lbar;
+    Ok(det(&sensitivity(chain.fixed_end, p, tol)?) * scale * scale)
+}
+
 /// `G_x^-1 v`.
 fn solve(s: &Sensitivity, v: [f64; 2]) -> [f64; 2] {
     let d = det(s);
@@ -422,6 +433,33 @@ mod tests {
         let ((ra, a), (rb, b)) = (ends[0], ends[1]);
         assert!((ra - rb).abs() < 1e-5, "{ra} vs {rb}");
         assert!((a.tbar - b.tbar).abs() < 0.05 * a.tbar && (a.c - b.c).abs() < 0.01, "{a:?} vs {b:?}");
+        // The two configurations that merge lie on either side of the fold: their fold
+        // determinants have opposite signs, and both go to zero at the fold.
+        let dets: Vec<f64> = pair.iter().map(|p| fold_determinant(&chain, p, &tol).unwrap()).collect();
+        assert!(dets[0] * dets[1] < 0.0, "{dets:?}");
+        for (_, end) in &ends {
+            let at = fold_determinant(&chain, end, &tol).unwrap();
+            assert!(at.abs() < 1e-3 * dets[0].abs().min(dets[1].abs()), "{at} at the fold, {dets:?} before");
+        }
+    }
+
+    #[test]
+    fn the_fold_determinant_is_that_of_the_forward_map() {
+        let chain = Chain::default();
+        let tol = Tolerance::new(1e-12, 1e-14).unwrap();
+        for (l, t, c) in [(3.0, 0.5, 0.3), (8.0, 0.42, 0.2), (8.0, 2.94, 0.878), (13.0, 0.42, 0.32)] {
+            let at = |t: f64, c: f64| {
+                let q = chain.forward(&chain.point(l, t, c).unwrap(), &tol).unwrap();
+                [q.r, q.h]
+            };
+            // Central differences, steps small against the configuration's own scales.
+            let (dt, dc) = (1e-5 * t, 1e-5);
+            let (tp, tm, cp, cm) = (at(t + dt, c), at(t - dt, c), at(t, c + dc), at(t, c - dc));
+            let jac = [[(tp[0] - tm[0]) / (2.0 * dt), (cp[0] - cm[0]) / (2.0 * dc)], [(tp[1] - tm[1]) / (2.0 * dt), (cp[1] - cm[1]) / (2.0 * dc)]];
+            let numeric = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            let analytic = fold_determinant(&chain, &chain.point(l, t, c).unwrap(), &tol).unwrap();
+            assert!((analytic - numeric).abs() < 1e-6 * analytic.abs(), "at ({l}, {t}, {c}): {analytic} vs {numeric}");
+        }
     }
 
     #[test]

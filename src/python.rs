@@ -6,7 +6,7 @@
 //! Rust buffers (no copy).
 
 use crate::chain::{Chain, Controls};
-use crate::continuation::{check_edges, follow, Options, Outcome};
+use crate::continuation::{check_edges, fold_determinant, follow, Options, Outcome};
 use crate::dynamics::{eigenvalues, Air, Eigensolver, Linearisation, LumpedModel};
 use crate::sweep::{converged_sweep, sweep, Converged, Convergence, Record};
 use crate::error::{Error, Result};
@@ -161,6 +161,24 @@ impl PyChain {
         int_column(&d, &out, "crossings", |q| q.crossings)?;
         int_column(&d, &out, "lobes", |q| q.lobes)?;
         Ok(d)
+    }
+
+    /// `det d(r, h) / d(Tbar, c)` (m^2) over three equally long 1-D arrays.
+    #[pyo3(signature = (lbar, tbar, c, rtol, atol, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn fold_determinant<'py>(
+        &self,
+        py: Python<'py>,
+        lbar: PyReadonlyArray1<'py, f64>,
+        tbar: PyReadonlyArray1<'py, f64>,
+        c: PyReadonlyArray1<'py, f64>,
+        rtol: f64,
+        atol: f64,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+        let chain = self.inner;
+        let out = over_points(py, [&lbar, &tbar, &c], rtol, atol, threads, |l, t, cc, tol| chain.map_points(l, t, cc, |p| fold_determinant(&chain, p, tol)))?;
+        Ok(out.into_pyarray(py))
     }
 
     /// One configuration with its shape sampled at `n_points` arclengths; a dict.

@@ -39,7 +39,7 @@ def test_atlas_writes_the_file_the_figures_and_a_summary(tmp_path, capsys):
     assert "grid 5 x 4 x 4 = 80 configurations" in text and "6 links" in text and "recomputed with 12 links" in text
     atlas = rotchain.Atlas.load(out)
     assert atlas.shape == (5, 4, 4) and atlas.metadata["links"] == 6
-    assert sorted(p.name for p in figs.iterdir()) == ["lambda_slices.png", "stable_region.png", "stable_shapes.png"]
+    assert sorted(p.name for p in figs.iterdir()) == ["fold_regions.png", "lambda_slices.png", "stable_region.png", "stable_shapes.png"]
 
 
 def test_atlas_presets_and_errors(tmp_path, capsys):

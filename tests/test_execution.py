@@ -51,8 +51,8 @@ def test_planned_execution_ends_in_the_planned_shape(first_mode_plan, model, cha
     hold = held(sim, p.trajectory)
     assert sim.distance[0] < 1e-9                      # starts in its steady shape
     assert set(sim.crossings[hold]) == {goal.crossings} and set(sim.lobes[hold]) == {goal.lobes}
-    assert sim.distance[hold].max() < 5e-3             # m; measured 0.71 mm
-    assert sim.distance.max() < 10e-3                  # m, all along; measured 3.3 mm
+    assert sim.distance[hold].max() < 5e-3             # m; measured 0.34 mm
+    assert sim.distance.max() < 10e-3                  # m, all along; measured 3.0 mm
 
 
 @pytest.mark.parametrize("lag", [2e-3, 1e-3])

@@ -1,5 +1,6 @@
-"""The way from the first rotation mode into the second, for the paper's chain and robot.
-At ``Tbar = 0.42`` an unstable band parts the stable regions of the two modes (at ``Lbar``
+"""The way from the first rotation mode into the second, for the paper's chain and robot,
+on the far side of the fold that parts both from rest (``tests/test_folds.py``). At
+``Tbar = 0.42`` an unstable band parts the stable regions of the two modes (at ``Lbar``
 8 and 13), with ``lambda_max`` near 1.7 1/s however many links resolve it. Only shapes
 within tens of microns of the axis pass it with ``lambda_max <= 1``: there the chain's
 elastic stretch outweighs its sag. In simulation a slow, quasi-static crossing of the band

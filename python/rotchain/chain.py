@@ -24,6 +24,18 @@ def _count(name: str, value, lo: int) -> int:
     return n
 
 
+def _points(Lbar, Tbar, c, threads):
+    """The broadcast shape of ``Lbar, Tbar, c``, the three flattened, and the checked thread count."""
+    try:
+        arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c)))
+    except ValueError:
+        shapes = ", ".join(str(np.shape(a)) for a in (Lbar, Tbar, c))
+        raise ValueError(f"Lbar, Tbar, c do not broadcast together: shapes {shapes}") from None
+    if threads is not None:
+        threads = _count("threads", threads, 1)
+    return arrays[0].shape, [np.ascontiguousarray(a).ravel() for a in arrays], threads
+
+
 class Chain:
     """A chain rotating about the vertical axis with one end fixed on it.
 
@@ -99,17 +111,25 @@ class Chain:
         >>> out["r"].shape, out["crossings"].tolist()
         ((2, 2), [[1, 2], [1, 2]])
         """
-        try:
-            arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c)))
-        except ValueError:
-            shapes = ", ".join(str(np.shape(a)) for a in (Lbar, Tbar, c))
-            raise ValueError(f"Lbar, Tbar, c do not broadcast together: shapes {shapes}") from None
-        shape = arrays[0].shape
-        flat = [np.ascontiguousarray(a).ravel() for a in arrays]
-        if threads is not None:
-            threads = _count("threads", threads, 1)
+        shape, flat, threads = _points(Lbar, Tbar, c, threads)
         out = self._core.forward(*flat, float(rtol), float(atol), threads)
         return {k: v.reshape(shape) for k, v in out.items()}
+
+    def fold_determinant(self, Lbar, Tbar, c, rtol=1e-10, atol=1e-12, threads=None) -> np.ndarray:
+        """``det d(r, h) / d(Tbar, c)`` at fixed ``Lbar`` (m^2), from the variational
+        equations, on arrays that broadcast as in :meth:`forward`.
+
+        It vanishes on a fold, where two configurations merge and the continuation
+        (:func:`~rotchain.follow`) stops, and changes sign across one. A quasi-static path
+        cannot take the chain through a fold, so configurations on either side of a fold
+        surface are reached from each other only by a jump (:func:`~rotchain.folds.regions`).
+
+        >>> d = Chain().fold_determinant(8.0, [0.42, 2.94], [0.2, 0.878])
+        >>> [bool(x > 0) for x in d]      # the two sides of the fold at Lbar = 8
+        [True, False]
+        """
+        shape, flat, threads = _points(Lbar, Tbar, c, threads)
+        return self._core.fold_determinant(*flat, float(rtol), float(atol), threads).reshape(shape)
 
     def shoot(self, r, omega, c, Tbar_min=1e-3, Tbar_max=21.0, n_scan=240, n_points=201, rtol=1e-10, atol=1e-12):
         """The paper's shooting method: every configuration with signed attachment radius

@@ -130,6 +130,7 @@ def _atlas(args) -> int:
         paths = [
             plots.stable_region(atlas, os.path.join(args.figures, "stable_region.png")),
             plots.lambda_slices(atlas, os.path.join(args.figures, "lambda_slices.png")),
+            plots.fold_regions(atlas, os.path.join(args.figures, "fold_regions.png")),
             plots.stable_shapes(atlas, model.chain, os.path.join(args.figures, "stable_shapes.png")),
         ]
         print("figures: " + ", ".join(paths))

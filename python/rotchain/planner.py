@@ -9,7 +9,8 @@ are cheap and are checked for every candidate edge. The third needs a continuati
 eigenvalues along it, so it is checked lazily, as lazy PRM does (Bohlin & Kavraki, ICRA
 2000): search the cheap graph, check the edges of the path found in one parallel batch,
 drop those that fail, search again. The first search weighs down the legs that the
-atlas's own ``lambda_max``, along their straight lines in the cube, expects to fail.
+atlas's own ``lambda_max``, along their straight lines in the cube, expects to fail. Nodes
+beyond a fold from the start are left out: no leg reaches them.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 
 from .chain import Chain, _count
 from .continuation import check_edges, follow
+from .folds import regions
 from .stability import Air, LumpedModel
 
 
@@ -215,6 +217,10 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     acceleration leaves behind, stay below ``transient`` (m) by the linearised dynamics
     along the branch (:func:`~rotchain.continuation.check_edges`). The air damps those
     oscillations only over hours, so they add up over the legs.
+
+    No quasi-static leg crosses a fold, so the graph holds only the configurations in the
+    start's regions of the cube between folds (:func:`~rotchain.folds.regions`), goals of a
+    mode are chosen among them, and a goal with none there is cut off at once.
     """
     import networkx as nx
     from scipy.spatial import cKDTree
@@ -238,10 +244,21 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     usable = atlas.stable & atlas.feasible(robot)
     goals = goal if isinstance(goal, list) else [goal]
     start_nodes = _resolve(atlas, model.chain, start, usable, "start")
-    goal_nodes = [_resolve(atlas, model.chain, g, usable, f"goal {k + 1}") for k, g in enumerate(goals)]
+    # No quasi-static leg crosses a fold, so a plan stays within the start's regions of the
+    # cube between folds: goals are sought there, and the graph is built there.
+    region = regions(atlas, threads=threads)
+    reach = usable & np.isin(region, region.ravel()[start_nodes])
+    goal_nodes = []
+    for k, g in enumerate(goals):
+        what = f"goal {k + 1}"
+        targets = _resolve(atlas, model.chain, g, usable, what)
+        reachable = (reach & g.mask(atlas)).any() if isinstance(g, Mode) else reach.ravel()[targets[0]]
+        if not reachable:
+            return Plan([], [], [], None, nx.DiGraph(), f"{what} is cut off from the start by folds: every stable feasible configuration of it lies in another region of the cube between folds (rotchain.folds.regions), and no quasi-static leg crosses a fold, whatever lambda_max it allows", described)
+        goal_nodes.append(_resolve(atlas, model.chain, g, reach, what) if isinstance(g, Mode) else targets)
 
     rng = np.random.default_rng(seed)
-    pool = np.flatnonzero(usable.ravel())
+    pool = np.flatnonzero(reach.ravel())
     keep = pool if pool.size <= nodes else rng.choice(pool, size=nodes, replace=False)
     chosen = np.unique(np.concatenate([keep, start_nodes, *goal_nodes]))
     L, T, C = (g.ravel()[chosen] for g in np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij"))

@@ -107,6 +107,38 @@ def lambda_slices(atlas, path, Tbar=None):
     return _save(fig, path)
 
 
+def fold_regions(atlas, path, c=None):
+    """The regions of the cube between folds (:func:`~rotchain.folds.regions`) over
+    ``(Tbar, Lbar)`` at three values of ``c``, with the stable configurations marked by
+    their lobes: quasi-static manipulation keeps the chain in the region it starts in."""
+    import numpy as np
+    from matplotlib.colors import ListedColormap
+
+    from .folds import regions
+
+    plt = _pyplot()
+    labels = regions(atlas)
+    if c is None:
+        c = [atlas.c[int(round(f * (atlas.c.size - 1)))] for f in (0.1, 0.4, 0.8)]
+    found = np.unique(labels)
+    cmap = ListedColormap([plt.get_cmap("Pastel1")(k % 9) for k in range(found.size)])
+    fig, axes = plt.subplots(1, len(c), figsize=(4.6 * len(c), 4.4), sharey=True, squeeze=False)
+    for ax, value in zip(axes[0], c):
+        k = int(np.argmin(np.abs(atlas.c - value)))
+        ax.pcolormesh(atlas.Tbar, atlas.Lbar, np.searchsorted(found, labels[:, :, k]), cmap=cmap, vmin=-0.5, vmax=found.size - 0.5, shading="nearest")
+        for lobes in np.unique(atlas.lobes[:, :, k][atlas.stable[:, :, k]]):
+            i, j = np.nonzero(atlas.stable[:, :, k] & (atlas.lobes[:, :, k] == lobes))
+            ax.plot(atlas.Tbar[j], atlas.Lbar[i], ".", ms=3, color=_mode_colors(lobes), label=f"stable, lobes = {lobes}")
+        ax.set_xscale("log")
+        ax.set_title(f"$c$ = {atlas.c[k]:.3g}")
+        ax.set_xlabel(r"$\bar T$")
+    axes[0][0].set_ylabel(r"$\bar L = L\omega^2/g$")
+    axes[0][0].legend(loc="upper left", fontsize=7, markerscale=3)
+    fig.suptitle(f"{found.size} regions between folds (shades); no quasi-static path leaves its region")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def stable_shapes(atlas, chain, path, per_mode=3, modes=4):
     """Shapes of a few of the most stable configurations of each of the first ``modes``
     modes, spread over ``Lbar``."""
