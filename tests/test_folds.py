@@ -42,6 +42,22 @@ def test_a_branch_keeps_to_its_side_of_the_fold(chain):
     assert chain.configuration(*SLACK).lobes == 1 and chain.configuration(*SECOND).lobes == 2
 
 
+def test_past_the_fold_by_the_slack_bottom_the_chain_stays_on_rests_side(chain):
+    # Towards a first-mode configuration beyond the fold, from a slack one on rest's side:
+    # the branch runs into a fold near the cube's face Tbar = 0.
+    start, beyond = (2.0, 0.02, 0.02), (6.0, 0.15, 0.05)
+    assert chain.fold_determinant(*start) < 0 < chain.fold_determinant(*beyond)
+    a, b = (np.array([q.r, q.omega, q.h]) for q in (chain.configuration(*start), chain.configuration(*beyond)))
+    br = rotchain.follow(chain, start, [b])
+    assert br.outcome == "fold" and br.end[1] < 0.003
+    assert abs(chain.fold_determinant(*br.end)) < 1e-3 * abs(chain.fold_determinant(*start))
+    # Just past it, the robot's controls hold no configuration beyond the fold: a jump
+    # there lands on rest's side again (whichever side of the axis the top then takes).
+    r, omega, h = a + (br.t[-1] + 0.01) * (b - a)
+    landing = chain.solve_controls(abs(r), omega, h)
+    assert landing and all(chain.fold_determinant(p.Lbar, p.Tbar, p.c) < 0 for p in landing)
+
+
 def _label_at(atlas, labels, point):
     return labels[tuple(int(np.argmin(np.abs(axis - v))) for axis, v in zip((atlas.Lbar, atlas.Tbar, atlas.c), point))]
 
