@@ -72,11 +72,15 @@ def test_rest_and_the_second_mode_lie_beyond_a_fold(paper_atlas, first_mode_plan
     first, second = usable & (paper_atlas.lobes == 1), usable & (paper_atlas.lobes == 2)
     assert np.any(labels[first] == rest) and np.any(labels[first] != rest)
     assert second.sum() > 100 and not np.any(labels[second] == rest)
+    # So is the second mode by the paper's own count, two crossings of the axis.
+    crossing_twice = usable & (paper_atlas.crossings == 2)
+    assert crossing_twice.sum() > 10 and not np.any(labels[crossing_twice] == rest)
     # So the planner finds the second mode cut off without checking a leg, and a goal
     # given as a configuration beyond the fold too.
-    p = plan(paper_atlas, "rest", [Mode(lobes=1), Mode(lobes=2)], robot)
-    assert not p.found and p.reason.startswith("goal 2 is cut off from the start by folds")
-    assert p.graph.number_of_edges() == 0
+    for modes in ([Mode(lobes=1), Mode(lobes=2)], [Mode(crossings=1), Mode(crossings=2)]):
+        p = plan(paper_atlas, "rest", modes, robot)
+        assert not p.found and p.reason.startswith("goal 2 is cut off from the start by folds")
+        assert p.graph.number_of_edges() == 0
     beyond = paper_atlas.point(tuple(np.argwhere(second)[0]))
     p = plan(paper_atlas, "rest", beyond, robot)
     assert not p.found and p.reason.startswith("goal 1 is cut off from the start by folds")
