@@ -104,6 +104,12 @@ def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):
     assert run["positions"].shape[1:] == (11, 3) and run["crossings"].shape == run["t"].shape == run["distance"].shape
     assert sorted(p.name for p in figs.iterdir()) == ["plan_controls.png", "plan_path.png", "simulation.gif", "simulation_modes.png", "simulation_shapes.png"]
     assert (figs / "simulation.gif").read_bytes()[:6] == b"GIF89a"
+    # Beyond a fold: the reason, and the figure of the regions that shows it.
+    beyond, figs = tmp_path / "p2.json", tmp_path / "figs2"
+    code = main(["plan", "--atlas", str(tmp_path / "atlas.h5"), "--goal", "lobes=1", "--goal", "lobes=2", "-o", str(beyond), "--figures", str(figs)])
+    text = capsys.readouterr().out
+    assert code == 1 and "goal 2 is cut off from the start by folds" in text and not beyond.exists()
+    assert [p.name for p in figs.iterdir()] == ["fold_regions.png"]
 
 
 def test_plan_command_errors(tmp_path, capsys):

@@ -67,8 +67,10 @@ def test_rest_and_the_second_mode_lie_beyond_a_fold(paper_atlas, first_mode_plan
     labels = regions(paper_atlas)
     usable = paper_atlas.stable & paper_atlas.feasible(robot)
     rest = _label_at(paper_atlas, labels, first_mode_plan.waypoints[0])
-    # The first-mode plan keeps to rest's region, as every quasi-static plan must.
+    # The first-mode plan keeps to rest's region, as every quasi-static plan must, and its
+    # search graph holds no configuration outside it.
     assert all(_label_at(paper_atlas, labels, w) == rest for w in first_mode_plan.waypoints)
+    assert set(labels.ravel()[list(first_mode_plan.graph.nodes)]) == {rest}
     first, second = usable & (paper_atlas.lobes == 1), usable & (paper_atlas.lobes == 2)
     assert np.any(labels[first] == rest) and np.any(labels[first] != rest)
     assert second.sum() > 100 and not np.any(labels[second] == rest)

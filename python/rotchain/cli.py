@@ -176,6 +176,9 @@ def _plan(args) -> int:
     checked = sum(1 for _, _, d in result.graph.edges(data=True) if "valid" in d)
     if not result.found:
         print(f"no plan ({took:.1f} s): {result.reason}")
+        if args.figures:
+            # Where the goal lies beyond a fold, the regions show it.
+            print("figures: " + plots.fold_regions(atlas, os.path.join(args.figures, "fold_regions.png")))
         return 1
     result.save(args.output)
     rows = [[name, f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}", "goal" if k in result.goals else "",
