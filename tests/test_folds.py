@@ -24,6 +24,17 @@ def test_the_fold_determinant_broadcasts_and_refuses_bad_points(chain):
         chain.fold_determinant(8.0, -0.1, 0.5)
     with pytest.raises(ValueError, match="do not broadcast"):
         chain.fold_determinant([1.0, 2.0], [0.4, 0.5, 0.6], 0.2)
+    for bad, message in ((dict(rtol=-1.0), "rtol = -1"), (dict(atol=np.nan), "atol = NaN"), (dict(threads=0), "threads = 0")):
+        with pytest.raises(ValueError, match=message):
+            chain.fold_determinant(8.0, 0.42, 0.2, **bad)
+
+
+def test_regions_refuse_bad_sampling(chain):
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=10), [1.0, 8.0], [0.42, 2.94], [0.2, 0.3], progress=False)
+    for samples, message in ((-1, r"samples = -1 is outside its allowed range \[0, ...\]"), (1.5, "samples = 1.5 is not an integer")):
+        with pytest.raises(ValueError, match=message):
+            regions(atlas, samples=samples)
+    assert np.array_equal(regions(atlas, samples=0), regions(atlas, samples=3))
 
 
 def test_a_branch_keeps_to_its_side_of_the_fold(chain):
