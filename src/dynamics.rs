@@ -17,7 +17,7 @@
 
 use crate::chain::Chain;
 use crate::error::{check_open, Error, Result};
-use crate::lumped::{equilibrium, with_top, Equilibrium};
+use crate::lumped::{equilibrium, with_top, Equilibrium, Masses};
 use crate::shape::Point;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
@@ -94,11 +94,17 @@ pub struct LumpedModel {
     pub linearisation: Linearisation,
     /// How `lambda_max` is computed.
     pub eigensolver: Eigensolver,
+    /// How each link's mass sits on the nodes: point masses (the paper's) or rods.
+    pub masses: Masses,
 }
 
-/// The air force on a link `l` moving at airspeed `v`, and its derivatives.
+/// The part of `x` across the axis, `(x, y, 0)`.
+fn across(x: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(x[0], x[1], 0.0)
+}
+
+/// The derivatives of the air force on a link `l` moving at airspeed `v`.
 pub(crate) struct AirForce {
-    pub(crate) force: Vector3<f64>,
     pub(crate) d_dl: Matrix3<f64>,
     pub(crate) d_dv: Matrix3<f64>,
 }
@@ -128,7 +134,7 @@ pub(crate) fn air_drag(air: &Air, diameter: f64, l: &Vector3<f64>, v: &Vector3<f
 
 pub(crate) fn air_force(air: &Air, diameter: f64, l: &Vector3<f64>, v: &Vector3<f64>) -> AirForce {
     let Some((k, len, e, speed, p, s, g)) = air_terms(air, diameter, l, v) else {
-        return AirForce { force: Vector3::zeros(), d_dl: Matrix3::zeros(), d_dv: Matrix3::zeros() };
+        return AirForce { d_dl: Matrix3::zeros(), d_dv: Matrix3::zeros() };
     };
     let (cf, cn) = (air.c_f, air.c_n);
     let s2 = s * s;
@@ -152,7 +158,7 @@ pub(crate) fn air_force(air: &Air, diameter: f64, l: &Vector3<f64>, v: &Vector3<
     };
     let dg_dv = g_v + g_speed * dspeed_dv + g_p * dp_dv + g_s * ds_dv;
     let dg_dl = g_e * project / len + g_p * dp_dl + g_s * ds_dl;
-    AirForce { force: g * (k * len), d_dl: (g * e.transpose() + dg_dl * len) * k, d_dv: dg_dv * (k * len) }
+    AirForce { d_dl: (g * e.transpose() + dg_dl * len) * k, d_dv: dg_dv * (k * len) }
 }
 
 /// The spring force `T e` of a link `l` with tension `T`, and its derivative
@@ -186,10 +192,12 @@ impl State {
     }
 }
 
-/// The Jacobian `[[0, I], [K, D]]` of the `n = N - 1` moving nodes by its 3x3 blocks:
-/// `K = d(acceleration)/d(position)` couples only neighbouring nodes (block-tridiagonal),
-/// `D = d(acceleration)/d(velocity)` (Coriolis and air) only a node with itself
-/// (block-diagonal). Entries in 1/s^2 and 1/s.
+/// The Jacobian of the `n = N - 1` moving nodes by its 3x3 blocks: the linearised
+/// equations of motion are `M xddot = K x + D xdot`, with `M` the mass matrix over the link
+/// mass (the identity for point masses, `tridiag(1/6, 2/3, 1/6)` per coordinate for rods),
+/// `K` (position) and `D` (velocity) block-tridiagonal: forces couple only neighbouring
+/// nodes (for point masses `D` is block-diagonal). The first-order Jacobian is
+/// `[[0, I], [M^-1 K, M^-1 D]]`. Entries in 1/s^2 and 1/s.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JacobianBlocks {
     /// `K_{i,i}`, node `i = 1..n` at index `i - 1`.
@@ -200,12 +208,18 @@ pub struct JacobianBlocks {
     pub k_above: Vec<Matrix3<f64>>,
     /// `D_{i,i}`, node `i = 1..n` at index `i - 1`.
     pub d: Vec<Matrix3<f64>>,
+    /// `D_{i,i-1}`, node `i = 2..n` at index `i - 2`.
+    pub d_below: Vec<Matrix3<f64>>,
+    /// `D_{i,i+1}`, node `i = 1..n-1` at index `i - 1`.
+    pub d_above: Vec<Matrix3<f64>>,
+    /// The mass matrix.
+    pub masses: Masses,
 }
 
 impl JacobianBlocks {
-    fn zeros(n: usize) -> Self {
+    fn zeros(n: usize, masses: Masses) -> Self {
         let z = |k: usize| vec![Matrix3::zeros(); k];
-        JacobianBlocks { k_diag: z(n), k_below: z(n - 1), k_above: z(n - 1), d: z(n) }
+        JacobianBlocks { k_diag: z(n), k_below: z(n - 1), k_above: z(n - 1), d: z(n), d_below: z(n - 1), d_above: z(n - 1), masses }
     }
 
     /// Number of moving nodes `n = N - 1`; the state has `6 n` entries.
@@ -233,6 +247,20 @@ impl JacobianBlocks {
             if i > 0 {
                 put(i, i - 1, &self.k_below[i - 1]);
                 put(i - 1, i, &self.k_above[i - 1]);
+                put(i, n + i - 1, &self.d_below[i - 1]);
+                put(i - 1, n + i, &self.d_above[i - 1]);
+            }
+        }
+        if self.masses != Masses::Points {
+            // The lower half holds M J's rows: divide by M column by column.
+            for col in 0..6 * n {
+                let mut x: Vec<Vector3<f64>> = (0..n).map(|i| Vector3::from_fn(|a, _| jac[(3 * n + 3 * i + a, col)])).collect();
+                self.masses.solve(&mut x);
+                for (i, v) in x.iter().enumerate() {
+                    for a in 0..3 {
+                        jac[(3 * n + 3 * i + a, col)] = v[a];
+                    }
+                }
             }
         }
         jac
@@ -244,12 +272,17 @@ impl LumpedModel {
     pub fn new(chain: Chain, links: usize, stiffness: f64, air: Option<Air>) -> Result<Self> {
         crate::error::check_count("links", links, 2, crate::lumped::MAX_LINKS)?;
         check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
-        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree, eigensolver: Eigensolver::Auto })
+        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree, eigensolver: Eigensolver::Auto, masses: Masses::Points })
     }
 
     /// The same model, linearised about the given equilibrium.
     pub fn linearised_about(self, linearisation: Linearisation) -> Self {
         LumpedModel { linearisation, ..self }
+    }
+
+    /// The same model with the link masses distributed as `masses`.
+    pub fn with_masses(self, masses: Masses) -> Self {
+        LumpedModel { masses, ..self }
     }
 
     /// The same model, computing `lambda_max` with `eigensolver`.
@@ -297,7 +330,7 @@ impl LumpedModel {
 
     /// The drag-free equilibrium at a cube point.
     pub fn equilibrium(&self, p: &Point) -> Result<Equilibrium> {
-        equilibrium(&self.chain, p, self.links, self.stiffness)
+        equilibrium(&self.chain, p, self.links, self.stiffness, self.masses)
     }
 
     /// Link tensions `k (|l| - l0)` from the positions.
@@ -307,23 +340,47 @@ impl LumpedModel {
     }
 
     /// Accelerations of the interior nodes `1..N-1` at `state`, with the link `tensions`
-    /// given (at an equilibrium, those of the recursion).
+    /// given (at an equilibrium, those of the recursion): `M^-1` of the forces over the link
+    /// mass, the centrifugal and Coriolis terms `-M (omega^2 z x (z x x) + 2 omega z x xdot)`
+    /// among them.
     pub fn accelerations(&self, omega: f64, state: &State, tensions: &[f64]) -> Vec<Vector3<f64>> {
         let (x, v) = (&state.positions, &state.velocities);
         let m = self.mass();
         let w = cross_z(omega);
         let gravity = Vector3::z() * (-self.chain.fixed_end.sigma() * self.chain.g);
-        (1..self.links)
+        let air = self.air_loads(omega, state);
+        let mut a: Vec<Vector3<f64>> = (1..self.links)
             .map(|i| {
                 let (below, _) = spring(&(x[i] - x[i - 1]), tensions[i - 1], self.stiffness);
                 let (above, _) = spring(&(x[i + 1] - x[i]), tensions[i], self.stiffness);
-                let mut f = above - below + Vector3::new(x[i][0], x[i][1], 0.0) * (m * omega * omega) - w * v[i] * (2.0 * m);
-                if let Some(air) = &self.air {
-                    f += air_force(air, self.chain.diameter, &(x[i] - x[i - 1]), &(v[i] + w * x[i])).force;
-                }
-                f / m + gravity
+                let spin = across(&self.masses.times(x, i)) * (omega * omega) - w * self.masses.times(v, i) * 2.0;
+                (above - below + air[i]) / m + gravity + spin
             })
-            .collect()
+            .collect();
+        self.masses.solve(&mut a);
+        a
+    }
+
+    /// The air force on each node `0..=N`: point masses carry the air on the link below
+    /// them at their own airspeed; a rod's air, at the airspeed of its middle, is shared
+    /// by its ends.
+    fn air_loads(&self, omega: f64, state: &State) -> Vec<Vector3<f64>> {
+        let (x, v) = (&state.positions, &state.velocities);
+        let mut loads = vec![Vector3::zeros(); x.len()];
+        let Some(air) = &self.air else { return loads };
+        let w = cross_z(omega);
+        for j in 1..x.len() {
+            let l = x[j] - x[j - 1];
+            match self.masses {
+                Masses::Points => loads[j] += air_drag(air, self.chain.diameter, &l, &(v[j] + w * x[j])),
+                Masses::Rods => {
+                    let half = air_drag(air, self.chain.diameter, &l, &((v[j] + v[j - 1] + w * (x[j] + x[j - 1])) * 0.5)) * 0.5;
+                    loads[j] += half;
+                    loads[j - 1] += half;
+                }
+            }
+        }
+        loads
     }
 
     /// The Jacobian of the first-order dynamics `d(xdot, xddot)/d(x, xdot)` at `state`,
@@ -334,7 +391,7 @@ impl LumpedModel {
 
     /// The Jacobian at `state` by its 3x3 blocks ([`JacobianBlocks`]).
     pub fn jacobian_blocks(&self, omega: f64, state: &State, tensions: &[f64]) -> JacobianBlocks {
-        let mut jac = JacobianBlocks::zeros(self.links - 1);
+        let mut jac = JacobianBlocks::zeros(self.links - 1, self.masses);
         self.add_springs(&mut jac, state, tensions);
         self.add_rotation(&mut jac, omega);
         self.add_air(&mut jac, omega, state);
@@ -342,58 +399,80 @@ impl LumpedModel {
     }
 
     /// Adds `b / m` to the block of `jac` whose rows are node `i`'s acceleration and whose
-    /// columns are node `j`'s position (`velocity` false) or velocity.
+    /// columns are node `j`'s position (`velocity` false) or velocity; blocks of the end
+    /// nodes `0` and `N`, which do not move, are left out.
     fn add_block(&self, jac: &mut JacobianBlocks, i: usize, j: usize, velocity: bool, b: &Matrix3<f64>) {
+        if i == 0 || j == 0 || i >= self.links || j >= self.links {
+            return;
+        }
         let b = b / self.mass();
-        match (velocity, j + 1 == i, j == i, j == i + 1) {
-            (true, _, true, _) => jac.d[i - 1] += b,
-            (false, true, _, _) => jac.k_below[i - 2] += b,
-            (false, _, true, _) => jac.k_diag[i - 1] += b,
-            (false, _, _, true) => jac.k_above[i - 1] += b,
-            _ => unreachable!("the Jacobian couples only neighbouring nodes, and velocities only on the diagonal"),
+        let (below, diag, above) = if velocity { (&mut jac.d_below, &mut jac.d, &mut jac.d_above) } else { (&mut jac.k_below, &mut jac.k_diag, &mut jac.k_above) };
+        match (j + 1 == i, j == i, j == i + 1) {
+            (true, _, _) => below[i - 2] += b,
+            (_, true, _) => diag[i - 1] += b,
+            (_, _, true) => above[i - 1] += b,
+            _ => unreachable!("the Jacobian couples only neighbouring nodes"),
         }
     }
 
     /// The springs: node `i` feels `f(l_{i+1}) - f(l_i)`, `l_i = x_i - x_{i-1}`.
     fn add_springs(&self, jac: &mut JacobianBlocks, state: &State, tensions: &[f64]) {
         let x = &state.positions;
-        for i in 1..self.links {
-            let (_, below) = spring(&(x[i] - x[i - 1]), tensions[i - 1], self.stiffness);
-            let (_, above) = spring(&(x[i + 1] - x[i]), tensions[i], self.stiffness);
-            self.add_block(jac, i, i, false, &(-below - above));
-            if i > 1 {
-                self.add_block(jac, i, i - 1, false, &below);
-            }
-            if i + 1 < self.links {
-                self.add_block(jac, i, i + 1, false, &above);
-            }
+        for j in 1..=self.links {
+            let (_, s) = spring(&(x[j] - x[j - 1]), tensions[j - 1], self.stiffness);
+            self.add_block(jac, j, j, false, &-s);
+            self.add_block(jac, j, j - 1, false, &s);
+            self.add_block(jac, j - 1, j, false, &s);
+            self.add_block(jac, j - 1, j - 1, false, &-s);
         }
     }
 
-    /// Centrifugal `m omega^2 (x, y, 0)` and Coriolis `-2 m omega z x xdot`.
+    /// Centrifugal `-M omega^2 z x (z x x)` and Coriolis `-2 M omega z x xdot`: kinematic,
+    /// so they carry the mass matrix itself.
     fn add_rotation(&self, jac: &mut JacobianBlocks, omega: f64) {
-        let m = self.mass();
-        let centrifugal = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0)) * (m * omega * omega);
-        let coriolis = -cross_z(omega) * (2.0 * m);
-        for i in 1..self.links {
-            self.add_block(jac, i, i, false, &centrifugal);
-            self.add_block(jac, i, i, true, &coriolis);
+        let (diag, off) = self.masses.matrix();
+        let centrifugal = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0)) * (omega * omega);
+        let coriolis = -cross_z(omega) * 2.0;
+        for i in 0..self.links - 1 {
+            jac.k_diag[i] += centrifugal * diag;
+            jac.d[i] += coriolis * diag;
+        }
+        for i in 0..self.links - 2 {
+            for (k, d) in [(&mut jac.k_below[i], &mut jac.d_below[i]), (&mut jac.k_above[i], &mut jac.d_above[i])] {
+                *k += centrifugal * off;
+                *d += coriolis * off;
+            }
         }
     }
 
-    /// The air on link `i`, acting on node `i`: it depends on `x_i` through the link and the
-    /// airspeed, on `x_{i-1}` through the link, and on `xdot_i`.
+    /// The air on each link (see [`LumpedModel::air_loads`]): on a point mass it depends on
+    /// `x_i` through the link and the airspeed, on `x_{i-1}` through the link, and on
+    /// `xdot_i`; on a rod's ends, on both ends' positions and velocities.
     fn add_air(&self, jac: &mut JacobianBlocks, omega: f64, state: &State) {
         let Some(air) = &self.air else { return };
         let (x, v) = (&state.positions, &state.velocities);
         let w = cross_z(omega);
-        for i in 1..self.links {
-            let a = air_force(air, self.chain.diameter, &(x[i] - x[i - 1]), &(v[i] + w * x[i]));
-            self.add_block(jac, i, i, false, &(a.d_dl + a.d_dv * w));
-            if i > 1 {
-                self.add_block(jac, i, i - 1, false, &(-a.d_dl));
+        for j in 1..=self.links {
+            let l = x[j] - x[j - 1];
+            match self.masses {
+                Masses::Points => {
+                    let a = air_force(air, self.chain.diameter, &l, &(v[j] + w * x[j]));
+                    self.add_block(jac, j, j, false, &(a.d_dl + a.d_dv * w));
+                    self.add_block(jac, j, j - 1, false, &(-a.d_dl));
+                    self.add_block(jac, j, j, true, &a.d_dv);
+                }
+                Masses::Rods => {
+                    let a = air_force(air, self.chain.diameter, &l, &((v[j] + v[j - 1] + w * (x[j] + x[j - 1])) * 0.5));
+                    let (upper, lower) = ((a.d_dl + a.d_dv * w * 0.5) * 0.5, (-a.d_dl + a.d_dv * w * 0.5) * 0.5);
+                    let rate = a.d_dv * 0.25;
+                    for node in [j - 1, j] {
+                        self.add_block(jac, node, j, false, &upper);
+                        self.add_block(jac, node, j - 1, false, &lower);
+                        self.add_block(jac, node, j, true, &rate);
+                        self.add_block(jac, node, j - 1, true, &rate);
+                    }
+                }
             }
-            self.add_block(jac, i, i, true, &a.d_dv);
         }
     }
 
@@ -468,7 +547,7 @@ impl LumpedModel {
     /// the shape of `p` itself, whose top is the discretisation error away
     /// ([`crate::steady`] has the shapes that simulations start from).
     pub fn steady_shape_with_top(&self, p: &Point, r: f64, h: f64) -> Result<Vec<Vector3<f64>>> {
-        match with_top(&self.chain, p, self.links, self.stiffness, r, h) {
+        match with_top(&self.chain, p, self.links, self.stiffness, self.masses, r, h) {
             Ok(matched) => self.steady_shape(&matched),
             Err(Error::NotConverged(_)) => self.steady_shape(p),
             Err(e) => Err(e),
@@ -631,7 +710,7 @@ mod tests {
             .map(|i| {
                 let x = s.positions[i];
                 let v = s.velocities[i] + Vector3::new(-omega * x[1], omega * x[0], 0.0);
-                air_force(&air, m.chain.diameter, &(x - s.positions[i - 1]), &v).force / m.mass()
+                air_drag(&air, m.chain.diameter, &(x - s.positions[i - 1]), &v) / m.mass()
             })
             .collect()
     }
@@ -646,6 +725,24 @@ mod tests {
             .collect()
     }
 
+    /// The same for rods: each link's air, at the airspeed of its middle, half on each end,
+    /// through the mass matrix.
+    fn rod_air_accelerations(m: &LumpedModel, omega: f64, s: &State) -> Vec<Vector3<f64>> {
+        let air = m.air.unwrap();
+        let (x, v) = (&s.positions, &s.velocities);
+        let mut f = vec![Vector3::zeros(); m.links + 1];
+        for j in 1..=m.links {
+            let mid = (x[j] + x[j - 1]) * 0.5;
+            let speed = (v[j] + v[j - 1]) * 0.5 + Vector3::new(-omega * mid[1], omega * mid[0], 0.0);
+            let half = air_drag(&air, m.chain.diameter, &(x[j] - x[j - 1]), &speed) * (0.5 / m.mass());
+            f[j] += half;
+            f[j - 1] += half;
+        }
+        let mut a = f[1..m.links].to_vec();
+        Masses::Rods.solve(&mut a);
+        a
+    }
+
     #[test]
     fn jacobian_matches_central_differences_term_by_term() {
         // Away from equilibrium (nodes out of plane and moving), for several N. The springs
@@ -653,31 +750,52 @@ mod tests {
         // rest, so each smaller term is checked on its own: the Jacobian with the term minus
         // the Jacobian without it, against central differences of that term's accelerations.
         let p = Chain::default().point(17.0, 0.3, 0.4).unwrap();
-        for links in [3, 6, 12] {
-            let (dry, wet) = (model(links, None), model(links, Some(Air::default())));
-            let st = disturbed(&dry, &p);
-            let t = dry.stretch_tensions(&st.positions);
-            let omega = dry.chain.omega(p.lbar);
-            let tens = |s: &State| dry.stretch_tensions(&s.positions);
-            // Springs, centrifugal and Coriolis together (springs dominate).
-            let an = dry.jacobian(omega, &st, &t);
-            compare(&an, &numerical(links, &st, 1e-9, |s| dry.accelerations(omega, s, &tens(s))), &format!("springs, N = {links}"));
-            // Rotation: centrifugal and Coriolis.
-            let mut an = JacobianBlocks::zeros(links - 1);
-            dry.add_rotation(&mut an, omega);
-            let an = an.dense();
-            compare(&an, &numerical(links, &st, 1e-6, |s| rotation_accelerations(&dry, omega, s)), &format!("rotation, N = {links}"));
-            // Air: drag and lift.
-            let mut an = JacobianBlocks::zeros(links - 1);
-            wet.add_air(&mut an, omega, &st);
-            let an = an.dense();
-            compare(&an, &numerical(links, &st, 1e-7, |s| air_accelerations(&wet, omega, s)), &format!("air, N = {links}"));
-            // And the whole Jacobian is their sum with the springs'.
-            let mut sum = JacobianBlocks::zeros(links - 1);
-            wet.add_springs(&mut sum, &st, &t);
-            wet.add_rotation(&mut sum, omega);
-            wet.add_air(&mut sum, omega, &st);
-            assert_eq!(sum.dense(), wet.jacobian(omega, &st, &t));
+        for masses in [Masses::Points, Masses::Rods] {
+            for links in [3, 6, 12] {
+                let (dry, wet) = (model(links, None).with_masses(masses), model(links, Some(Air::default())).with_masses(masses));
+                let st = disturbed(&dry, &p);
+                let t = dry.stretch_tensions(&st.positions);
+                let omega = dry.chain.omega(p.lbar);
+                let tens = |s: &State| dry.stretch_tensions(&s.positions);
+                let what = |term: &str| format!("{term}, {masses:?}, N = {links}");
+                // Springs, centrifugal and Coriolis together (springs dominate).
+                let an = dry.jacobian(omega, &st, &t);
+                compare(&an, &numerical(links, &st, 1e-9, |s| dry.accelerations(omega, s, &tens(s))), &what("springs"));
+                // Rotation: centrifugal and Coriolis, kinematic for either mass matrix.
+                let mut an = JacobianBlocks::zeros(links - 1, masses);
+                dry.add_rotation(&mut an, omega);
+                compare(&an.dense(), &numerical(links, &st, 1e-6, |s| rotation_accelerations(&dry, omega, s)), &what("rotation"));
+                // Air: drag and lift.
+                let mut an = JacobianBlocks::zeros(links - 1, masses);
+                wet.add_air(&mut an, omega, &st);
+                let air = |s: &State| if masses == Masses::Rods { rod_air_accelerations(&wet, omega, s) } else { air_accelerations(&wet, omega, s) };
+                compare(&an.dense(), &numerical(links, &st, 1e-7, air), &what("air"));
+                // And the whole Jacobian is their sum with the springs'.
+                let mut sum = JacobianBlocks::zeros(links - 1, masses);
+                wet.add_springs(&mut sum, &st, &t);
+                wet.add_rotation(&mut sum, omega);
+                wet.add_air(&mut sum, omega, &st);
+                assert_eq!(sum.dense(), wet.jacobian(omega, &st, &t));
+                // The accelerations with air are the dry ones plus the air's.
+                let (a, b, c) = (wet.accelerations(omega, &st, &t), dry.accelerations(omega, &st, &t), air(&st));
+                for i in 0..links - 1 {
+                    assert!((a[i] - b[i] - c[i]).norm() <= 1e-9 * (1.0 + c[i].norm()), "{}: node {}", what("air accelerations"), i + 1);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rod_equilibrium_has_no_acceleration() {
+        // The recursion's shape, with its tensions, is at rest in the rotating frame.
+        for masses in [Masses::Points, Masses::Rods] {
+            let m = model(20, None).with_masses(masses);
+            for (l, t, c) in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (35.0, 2.78, 0.693)] {
+                let p = m.chain.point(l, t, c).unwrap();
+                let eq = m.equilibrium(&p).unwrap();
+                let worst = m.accelerations(eq.omega, &State::at_rest(&eq), &eq.tensions()).iter().map(|a| a.norm()).fold(0.0, f64::max);
+                assert!(worst < 1e-8 * m.chain.g, "{masses:?} at ({l}, {t}, {c}): {worst} m/s^2");
+            }
         }
     }
 
@@ -694,8 +812,8 @@ mod tests {
                 let h = 1e-7;
                 let mut e = Vector3::zeros();
                 e[k] = h;
-                let dl = (air_force(&air, 0.002, &(l + e), &v).force - air_force(&air, 0.002, &(l - e), &v).force) / (2.0 * h);
-                let dv = (air_force(&air, 0.002, &l, &(v + e)).force - air_force(&air, 0.002, &l, &(v - e)).force) / (2.0 * h);
+                let dl = (air_drag(&air, 0.002, &(l + e), &v) - air_drag(&air, 0.002, &(l - e), &v)) / (2.0 * h);
+                let dv = (air_drag(&air, 0.002, &l, &(v + e)) - air_drag(&air, 0.002, &l, &(v - e))) / (2.0 * h);
                 // Each column to 1e-7 of itself (a column that vanishes, to 1e-12 of the block).
                 let (fl, fv) = (1e-12 * a.d_dl.amax(), 1e-12 * a.d_dv.amax());
                 assert!((a.d_dl.column(k) - dl).amax() <= 1e-7 * dl.amax() + fl, "d/dl {k}: {:?} vs {dl:?}", a.d_dl.column(k).as_slice());
@@ -708,10 +826,10 @@ mod tests {
     fn drag_opposes_the_airspeed_and_lift_is_normal_to_it() {
         let air = Air::default();
         let (l, v) = (Vector3::new(0.01, 0.0, 0.05), Vector3::new(0.0, 1.0, 0.2));
-        let a = air_force(&air, 0.002, &l, &v).force;
+        let a = air_drag(&air, 0.002, &l, &v);
         assert!(a.dot(&v) < 0.0);
         // Without cross-flow drag the force is pure skin friction along -v.
-        let f = air_force(&Air { c_n: 0.0, ..air }, 0.002, &l, &v).force;
+        let f = air_drag(&Air { c_n: 0.0, ..air }, 0.002, &l, &v);
         assert!((f.normalize() + v.normalize()).norm() < 1e-14);
         let q = 0.5 * air.density * 0.002 * l.norm() * v.norm_squared();
         assert!((f.norm() - q * air.c_f).abs() < 1e-15);

@@ -1,20 +1,78 @@
-//! The exact equilibrium of the lumped-mass chain (MODEL.md section 3), drag-free.
+//! The exact equilibrium of the lumped chain (docs/model.md, "Lumped model"), drag-free.
 //!
-//! `N` links of rest length `l0 = L / N` and stiffness `k`; interior nodes of mass
-//! `m = mu L / N`. The link tensions follow by an exact recursion from the fixed end, so
-//! the force balance holds to round-off; the tensions are kept (not recomputed from the
-//! tiny stretches, which would lose eight digits).
+//! `N` links of rest length `l0 = L / N` and stiffness `k`, each of mass `m = mu L / N`,
+//! either lumped at its two ends (point masses, the paper's model) or spread along it as a
+//! rigid rod (the consistent mass `m/6 [[2, 1], [1, 2]]`, [`Masses`]). The link tensions
+//! follow by a recursion from the fixed end, so the force balance holds to round-off; the
+//! tensions are kept (not recomputed from the tiny stretches, which would lose eight
+//! digits).
 
 use crate::chain::Chain;
 use crate::error::{check_count, check_open, Error, Result};
 use crate::shape::Point;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// The paper's link stiffness, N/m.
 pub const PAPER_STIFFNESS: f64 = 8.49079e6;
 
 /// Largest number of links accepted.
 pub const MAX_LINKS: usize = 100_000;
+
+/// How each link's mass is distributed over the nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Masses {
+    /// Half a link's mass at each of its ends: a diagonal mass matrix (the paper's model).
+    #[default]
+    Points,
+    /// A uniform rigid rod: its kinetic energy `m/6 (|v_a|^2 + v_a.v_b + |v_b|^2)` gives the
+    /// consistent mass matrix `m/6 [[2, 1], [1, 2]]` per link, block-tridiagonal over the
+    /// nodes. Its growth rates converge in far fewer links than the point masses'.
+    Rods,
+}
+
+impl Masses {
+    /// The mass matrix of the interior nodes over the link mass `m`: its diagonal entry and
+    /// the entry coupling neighbours (`(1, 0)` for point masses, `(2/3, 1/6)` for rods).
+    pub fn matrix(self) -> (f64, f64) {
+        match self {
+            Masses::Points => (1.0, 0.0),
+            Masses::Rods => (2.0 / 3.0, 1.0 / 6.0),
+        }
+    }
+
+    /// Overwrites `x` (one 3-vector per interior node) with `M^-1 x`, `M` the mass matrix
+    /// over `m` (the tridiagonal Thomas algorithm: `M` is diagonally dominant).
+    pub fn solve(self, x: &mut [Vector3<f64>]) {
+        let (d, o) = self.matrix();
+        if o == 0.0 {
+            x.iter_mut().for_each(|v| *v /= d);
+            return;
+        }
+        let mut pivots = Vec::with_capacity(x.len());
+        let mut pivot = d;
+        for i in 0..x.len() {
+            if i > 0 {
+                pivot = d - o * o / pivot;
+                let prev = x[i - 1];
+                x[i] -= prev * (o / pivots[i - 1]);
+            }
+            pivots.push(pivot);
+        }
+        for i in (0..x.len()).rev() {
+            if i + 1 < x.len() {
+                let next = x[i + 1];
+                x[i] -= next * o;
+            }
+            x[i] /= pivots[i];
+        }
+    }
+
+    /// `sum_j M_ij x_j` over all nodes `0..=N` (ends included) for the interior node `i`.
+    pub fn times(self, x: &[Vector3<f64>], i: usize) -> Vector3<f64> {
+        let (d, o) = self.matrix();
+        x[i] * d + (x[i - 1] + x[i + 1]) * o
+    }
+}
 
 /// A lumped chain in rotational equilibrium, in the rotating frame (SI units).
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +89,8 @@ pub struct Equilibrium {
     pub stiffness: f64,
     /// Rotation speed `omega` (rad/s).
     pub omega: f64,
+    /// How the link masses are distributed.
+    pub masses: Masses,
 }
 
 impl Equilibrium {
@@ -58,8 +118,7 @@ impl Equilibrium {
         let dir = |i: usize| (self.positions[i] - self.positions[i - 1]).normalize();
         (1..self.links())
             .map(|i| {
-                let x = self.positions[i];
-                let centrifugal = Vector3::new(x[0], x[1], 0.0) * (self.mass * self.omega * self.omega);
+                let centrifugal = across(&self.masses.times(&self.positions, i)) * (self.mass * self.omega * self.omega);
                 let net = dir(i + 1) * t[i] - dir(i) * t[i - 1] - Vector3::z() * (sigma * w) + centrifugal;
                 net.norm() / w
             })
@@ -67,8 +126,20 @@ impl Equilibrium {
     }
 }
 
-/// The drag-free equilibrium of the `links`-link chain at the cube point `p`.
-pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64) -> Result<Equilibrium> {
+/// The part of `x` across the axis, `(x, y, 0)`.
+fn across(x: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(x[0], x[1], 0.0)
+}
+
+/// The drag-free equilibrium of the `links`-link chain with link masses `masses` at the
+/// cube point `p`.
+///
+/// From the fixed end, link `i + 1`'s tension vector is
+/// `F_{i+1} = F_i + m g z - m omega^2 (M x)_i` across the axis, `(M x)_i` node `i`'s row of
+/// the mass matrix over `m`, and `x_{i+1} = x_i + F_{i+1} (l0 + |F_{i+1}| / k) / |F_{i+1}|`.
+/// For point masses `(M x)_i = x_i` and the step is explicit. For rods it holds `x_{i+1}`,
+/// so each step solves for `F_{i+1}` by Newton's method on three unknowns.
+pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64, masses: Masses) -> Result<Equilibrium> {
     check_count("links", links, 2, MAX_LINKS)?;
     check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
     let n = links as f64;
@@ -76,25 +147,63 @@ pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64) -> Re
     let mass = chain.density * chain.length / n;
     let l0 = chain.length / n;
     let t = p.tbar * chain.force_scale(p.lbar);
-    let sigma = chain.fixed_end.sigma();
-    let weight = Vector3::z() * (sigma * mass * chain.g);
+    let weight = Vector3::z() * (chain.fixed_end.sigma() * mass * chain.g);
+    let (diag, off) = masses.matrix();
+    let spin = mass * omega * omega;
+    let slack = |i: usize| Error::NotConverged(format!("link {i} of the lumped chain is slack at (Lbar, Tbar, c) = ({}, {}, {})", p.lbar, p.tbar, p.c));
+    let link = |f: &Vector3<f64>| link_vector(f, l0, stiffness);
     // Half a node weight in the first link makes the scheme second order in 1/N.
     let mut f = Vector3::new(t * p.c / (1.0 - p.c * p.c).sqrt(), 0.0, t) + weight * 0.5;
-    let mut x = Vector3::zeros();
-    let mut positions = Vec::with_capacity(links + 1);
+    let mut positions = vec![Vector3::zeros()];
     let mut forces = Vec::with_capacity(links);
-    positions.push(x);
     for i in 1..=links {
-        let tension = f.norm();
-        if !(tension > 0.0 && tension.is_finite()) {
-            return Err(Error::NotConverged(format!("link {i} of the lumped chain is slack at (Lbar, Tbar, c) = ({}, {}, {})", p.lbar, p.tbar, p.c)));
+        if !(f.norm() > 0.0 && f.norm().is_finite()) {
+            return Err(slack(i));
         }
-        x += f * ((l0 + tension / stiffness) / tension);
+        let x = positions[i - 1] + link(&f);
         positions.push(x);
         forces.push(f);
-        f += weight - Vector3::new(x[0], x[1], 0.0) * (mass * omega * omega);
+        if i == links {
+            break;
+        }
+        let known = f + weight - across(&(x * diag + positions[i - 1] * off)) * spin;
+        f = next_force(&known, &x, &positions[i - 1], off * spin, l0, stiffness).ok_or_else(|| slack(i + 1))?;
     }
-    Ok(Equilibrium { positions, forces, mass, rest_length: l0, stiffness, omega })
+    Ok(Equilibrium { positions, forces, mass, rest_length: l0, stiffness, omega, masses })
+}
+
+/// The link vector of a spring of rest length `l0` and stiffness `k` under tension `f`.
+fn link_vector(f: &Vector3<f64>, l0: f64, k: f64) -> Vector3<f64> {
+    f * ((l0 + f.norm() / k) / f.norm())
+}
+
+/// The tension `F` of the link above node `x` (the one below starts at `below`) that solves
+/// `F = known - coupling (x + link(F))` across the axis: Newton's method from the straight
+/// continuation of the link below, exact at once where `coupling` is zero. `None` where it
+/// does not converge or the link goes slack.
+fn next_force(known: &Vector3<f64>, x: &Vector3<f64>, below: &Vector3<f64>, coupling: f64, l0: f64, k: f64) -> Option<Vector3<f64>> {
+    if coupling == 0.0 {
+        return Some(*known);
+    }
+    let across_axis = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0));
+    let mut f = known - across(&(x * 2.0 - below)) * coupling;
+    for _ in 0..50 {
+        let size = f.norm();
+        if !(size > 0.0 && size.is_finite()) {
+            return None;
+        }
+        let g = f - known + across(&(x + link_vector(&f, l0, k))) * coupling;
+        let e = f / size;
+        // d link / dF: the link turns with F (l0 / |F| across it) and stretches (1 / k).
+        let stretch = (Matrix3::identity() - e * e.transpose()) * (l0 / size) + Matrix3::identity() / k;
+        let dg = Matrix3::identity() + across_axis * stretch * coupling;
+        let step = dg.lu().solve(&g)?;
+        f -= step;
+        if step.norm() <= 4.0 * f64::EPSILON * size {
+            return Some(f);
+        }
+    }
+    None
 }
 
 /// The cube point near `p` whose `links`-link equilibrium puts the top node at signed
@@ -102,11 +211,11 @@ pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64) -> Re
 /// configuration for controls that come from the continuous one (they differ by the
 /// discretisation error). Newton's method in `(Tbar, c)` with a central-difference Jacobian
 /// of the recursion.
-pub fn with_top(chain: &Chain, p: &Point, links: usize, stiffness: f64, r: f64, h: f64) -> Result<Point> {
+pub fn with_top(chain: &Chain, p: &Point, links: usize, stiffness: f64, masses: Masses, r: f64, h: f64) -> Result<Point> {
     check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)?;
     check_open("h", h, f64::NEG_INFINITY, f64::INFINITY)?;
     let top = |t: f64, c: f64| -> Result<[f64; 2]> {
-        let x = equilibrium(chain, &chain.point(p.lbar, t, c)?, links, stiffness)?.top();
+        let x = equilibrium(chain, &chain.point(p.lbar, t, c)?, links, stiffness, masses)?.top();
         Ok([x[0] - r, x[2] - h])
     };
     let (mut t, mut c) = (p.tbar, p.c);
@@ -143,9 +252,11 @@ mod tests {
         let ch = Chain::default();
         for &(l, t, c) in &CASES {
             for &n in &[2, 10, 80, 400] {
-                let eq = equilibrium(&ch, &ch.point(l, t, c).unwrap(), n, PAPER_STIFFNESS).unwrap();
-                assert!(eq.residual(&ch) < 1e-9, "N = {n}: residual {}", eq.residual(&ch));
-                assert_eq!(eq.positions.len(), n + 1);
+                for masses in [Masses::Points, Masses::Rods] {
+                    let eq = equilibrium(&ch, &ch.point(l, t, c).unwrap(), n, PAPER_STIFFNESS, masses).unwrap();
+                    assert!(eq.residual(&ch) < 1e-9, "N = {n}, {masses:?}: residual {}", eq.residual(&ch));
+                    assert_eq!(eq.positions.len(), n + 1);
+                }
             }
         }
     }
@@ -159,14 +270,16 @@ mod tests {
             let exact = ch.forward(&p, &tol).unwrap();
             // A stiff link stretches ~1e-8; make it stiffer still so that only the
             // discretisation error is measured.
-            let err = |n: usize| {
-                let top = equilibrium(&ch, &p, n, 1e14).unwrap().top();
-                (top[0] - exact.r).hypot(top[2] - exact.h)
-            };
-            let errors: Vec<f64> = [20, 40, 80, 160].iter().map(|&n| err(n)).collect();
-            for w in errors.windows(2) {
-                let ratio = w[0] / w[1];
-                assert!((3.5..4.6).contains(&ratio), "({l}, {t}, {c}): ratios from {errors:?}");
+            for masses in [Masses::Points, Masses::Rods] {
+                let err = |n: usize| {
+                    let top = equilibrium(&ch, &p, n, 1e14, masses).unwrap().top();
+                    (top[0] - exact.r).hypot(top[2] - exact.h)
+                };
+                let errors: Vec<f64> = [20, 40, 80, 160].iter().map(|&n| err(n)).collect();
+                for w in errors.windows(2) {
+                    let ratio = w[0] / w[1];
+                    assert!((3.5..4.6).contains(&ratio), "({l}, {t}, {c}), {masses:?}: ratios from {errors:?}");
+                }
             }
         }
     }
@@ -181,7 +294,7 @@ mod tests {
         let layer = p.tbar * ch.force_scale(p.lbar) / (ch.density * ch.g);
         assert!((layer - 8.8e-3).abs() < 1e-4, "layer {layer}");
         let err = |n: usize| {
-            let top = equilibrium(&ch, &p, n, 1e14).unwrap().top();
+            let top = equilibrium(&ch, &p, n, 1e14, Masses::Points).unwrap().top();
             (top[0] - exact.r).hypot(top[2] - exact.h)
         };
         let (coarse, fine) = (err(20) / err(40), err(320) / err(640));
@@ -191,10 +304,12 @@ mod tests {
     #[test]
     fn reversed_gravity_balances_too() {
         let ch = Chain { fixed_end: FixedEnd::Top, ..Chain::default() };
-        let eq = equilibrium(&ch, &ch.point(2.0, 3.0, 0.4).unwrap(), 50, PAPER_STIFFNESS).unwrap();
-        assert!(eq.residual(&ch) < 1e-9);
-        let t = eq.tensions();
-        assert!(t[49] < t[0], "tension falls away from the fixed end");
+        for masses in [Masses::Points, Masses::Rods] {
+            let eq = equilibrium(&ch, &ch.point(2.0, 3.0, 0.4).unwrap(), 50, PAPER_STIFFNESS, masses).unwrap();
+            assert!(eq.residual(&ch) < 1e-9);
+            let t = eq.tensions();
+            assert!(t[49] < t[0], "tension falls away from the fixed end");
+        }
     }
 
     #[test]
@@ -204,8 +319,8 @@ mod tests {
         for &(l, t, c) in &CASES {
             let p = ch.point(l, t, c).unwrap();
             let q = ch.forward(&p, &tol).unwrap();
-            let d = with_top(&ch, &p, 10, PAPER_STIFFNESS, q.r, q.h).unwrap();
-            let top = equilibrium(&ch, &d, 10, PAPER_STIFFNESS).unwrap().top();
+            let d = with_top(&ch, &p, 10, PAPER_STIFFNESS, Masses::Points, q.r, q.h).unwrap();
+            let top = equilibrium(&ch, &d, 10, PAPER_STIFFNESS, Masses::Points).unwrap().top();
             assert!((top[0] - q.r).abs() < 1e-11 && (top[2] - q.h).abs() < 1e-11, "{top:?} vs {} {}", q.r, q.h);
             assert_eq!(d.lbar, p.lbar);
             // Close to the continuous point: the two models differ at second order in 1/N.
@@ -217,8 +332,23 @@ mod tests {
     fn rejects_bad_links_and_stiffness() {
         let ch = Chain::default();
         let p = ch.point(3.0, 1.0, 0.3).unwrap();
-        assert!(equilibrium(&ch, &p, 1, PAPER_STIFFNESS).unwrap_err().to_string().contains("links"));
-        assert!(equilibrium(&ch, &p, 10, 0.0).unwrap_err().to_string().contains("stiffness"));
-        assert!(equilibrium(&ch, &p, 10, f64::INFINITY).is_err());
+        assert!(equilibrium(&ch, &p, 1, PAPER_STIFFNESS, Masses::Rods).unwrap_err().to_string().contains("links"));
+        assert!(equilibrium(&ch, &p, 10, 0.0, Masses::Rods).unwrap_err().to_string().contains("stiffness"));
+        assert!(equilibrium(&ch, &p, 10, f64::INFINITY, Masses::Points).is_err());
+    }
+
+    #[test]
+    fn the_mass_matrix_solves_what_it_multiplies() {
+        let x: Vec<Vector3<f64>> = (0..7).map(|i| Vector3::new(i as f64, (i * i) as f64 - 3.0, 1.0 / (1.0 + i as f64))).collect();
+        for masses in [Masses::Points, Masses::Rods] {
+            // M over the interior nodes 1..5, the ends 0 and 6 held at zero.
+            let mut ends = x.clone();
+            (ends[0], ends[6]) = (Vector3::zeros(), Vector3::zeros());
+            let mut y: Vec<Vector3<f64>> = (1..6).map(|i| masses.times(&ends, i)).collect();
+            masses.solve(&mut y);
+            for (i, v) in y.iter().enumerate() {
+                assert!((v - ends[i + 1]).norm() < 1e-14, "{masses:?} node {}: {v:?}", i + 1);
+            }
+        }
     }
 }

@@ -55,6 +55,7 @@
 //! dense `O(n^3)`.
 
 use crate::dynamics::JacobianBlocks;
+use crate::lumped::Masses;
 use crate::error::{Error, Result};
 use faer::c64;
 use faer::{Col, Mat};
@@ -134,28 +135,32 @@ fn at(r: usize, c: usize) -> usize {
 }
 
 impl<T: Scalar> BandLu<T> {
-    /// Factorises `Q(sigma) = sigma^2 I - sigma D - K`; `None` when it is singular.
+    /// Factorises `Q(sigma) = sigma^2 M - sigma D - K`; `None` when it is singular.
     fn new(jac: &JacobianBlocks, sigma: T) -> Option<Self> {
         let n = jac.nodes();
         let rows = 3 * n;
-        let zero = T::of(0.0);
-        let mut ab = vec![zero; rows * WIDTH];
+        let (m_diag, m_off) = jac.masses.matrix();
+        let mut ab = vec![T::of(0.0); rows * WIDTH];
+        let entry = |m: f64, d: &Matrix3<f64>, k: &Matrix3<f64>, a: usize, c: usize| {
+            let mass = if a == c { sigma * sigma * m } else { T::of(0.0) };
+            mass - sigma * d[(a, c)] - T::of(k[(a, c)])
+        };
         for i in 0..n {
             for a in 0..3 {
                 let r = 3 * i + a;
                 for c in 0..3 {
-                    let identity = if a == c { sigma * sigma } else { zero };
-                    ab[at(r, 3 * i + c)] = identity - sigma * jac.d[i][(a, c)] - T::of(jac.k_diag[i][(a, c)]);
+                    ab[at(r, 3 * i + c)] = entry(m_diag, &jac.d[i], &jac.k_diag[i], a, c);
                     if i > 0 {
-                        ab[at(r, 3 * (i - 1) + c)] = T::of(-jac.k_below[i - 1][(a, c)]);
+                        ab[at(r, 3 * (i - 1) + c)] = entry(m_off, &jac.d_below[i - 1], &jac.k_below[i - 1], a, c);
                     }
                     if i + 1 < n {
-                        ab[at(r, 3 * (i + 1) + c)] = T::of(-jac.k_above[i][(a, c)]);
+                        ab[at(r, 3 * (i + 1) + c)] = entry(m_off, &jac.d_above[i], &jac.k_above[i], a, c);
                     }
                 }
             }
         }
         let mut pivots = vec![0; rows];
+        let zero = T::of(0.0);
         for j in 0..rows {
             let last = (j + KL).min(rows - 1);
             let p = (j..=last).max_by(|&x, &y| ab[at(x, j)].modulus().total_cmp(&ab[at(y, j)].modulus())).unwrap_or(j);
@@ -229,7 +234,7 @@ pub struct Ritz {
 
 /// What one shift found: the eigenvalues in the disk about `sigma` where every Ritz value
 /// converged.
-struct Found {
+struct Disk {
     ritz: Vec<Ritz>,
     /// The two Ritz values nearest the shift, converged or not.
     nearest: Option<(c64, Option<c64>)>,
@@ -255,10 +260,51 @@ fn start_vector<T: Scalar>(len: usize) -> Vec<T> {
     (0..len).map(|_| T::pick(next() - 0.5, next() - 0.5)).collect()
 }
 
+/// `M v`, `v` with three entries per node.
+fn times_mass<T: Scalar>(jac: &JacobianBlocks, v: &[T]) -> Vec<T> {
+    let (d, o) = jac.masses.matrix();
+    let n3 = v.len();
+    (0..n3)
+        .map(|k| {
+            let mut s = v[k] * d;
+            if o != 0.0 {
+                if k >= 3 {
+                    s += v[k - 3] * o;
+                }
+                if k + 3 < n3 {
+                    s += v[k + 3] * o;
+                }
+            }
+            s
+        })
+        .collect()
+}
+
+/// `D v`, `v` with three entries per node.
+fn times_damping<T: Scalar>(jac: &JacobianBlocks, v: &[T]) -> Vec<T> {
+    let n = jac.nodes();
+    let mut out = vec![T::of(0.0); 3 * n];
+    let mut add = |i: usize, j: usize, b: &Matrix3<f64>| {
+        for r in 0..3 {
+            for c in 0..3 {
+                out[3 * i + r] += v[3 * j + c] * b[(r, c)];
+            }
+        }
+    };
+    for i in 0..n {
+        add(i, i, &jac.d[i]);
+        if i > 0 {
+            add(i, i - 1, &jac.d_below[i - 1]);
+            add(i - 1, i, &jac.d_above[i - 1]);
+        }
+    }
+    out
+}
+
 /// Arnoldi's method with `steps` steps on `(J - sigma I)^-1`, in the state scaled to
 /// `(x, xdot / scale)` so that an eigenvector `(u, lambda u)` near the shift has parts of
 /// comparable size. `None` when `Q(sigma)` is singular (`sigma` is an eigenvalue).
-fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, tolerance: f64) -> Result<Option<Found>> {
+fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, tolerance: f64) -> Result<Option<Disk>> {
     let Some(lu) = BandLu::new(jac, sigma) else { return Ok(None) };
     let n = jac.nodes();
     let dim = 6 * n;
@@ -267,16 +313,12 @@ fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, toleran
     let scale = sigma.modulus().max(1.0);
     let apply = |v: &[T]| -> Vec<T> {
         let (a, b) = v.split_at(3 * n);
-        let mut x = vec![T::of(0.0); 3 * n];
-        for i in 0..n {
-            let d = &jac.d[i];
-            for r in 0..3 {
-                let mut s = T::of(0.0) - sigma * a[3 * i + r] - b[3 * i + r] * scale;
-                for c in 0..3 {
-                    s += a[3 * i + c] * d[(r, c)];
-                }
-                x[3 * i + r] = s;
-            }
+        // Q(sigma) x = D a - M (sigma a + b), b in the scaled state.
+        let pushed: Vec<T> = (0..3 * n).map(|k| sigma * a[k] + b[k] * scale).collect();
+        let mut x = times_mass(jac, &pushed);
+        let damped = times_damping(jac, a);
+        for (x, d) in x.iter_mut().zip(&damped) {
+            *x = *d - *x;
         }
         lu.solve(&mut x);
         let y: Vec<T> = (0..3 * n).map(|k| (a[k] + sigma * x[k]) / scale).collect();
@@ -353,7 +395,7 @@ fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, toleran
     let reach = ritz.first().map_or(0.0, |r| REACH * r.0);
     let good = ritz.iter().take_while(|r| r.2 && r.0 <= reach).count();
     let radius = ritz.get(good).map_or(f64::INFINITY, |r| r.0);
-    Ok(Some(Found { ritz: ritz[..good].iter().map(|r| r.1).collect(), nearest: ritz.first().map(|r| (r.1.lambda, ritz.get(1).map(|q| q.1.lambda))), radius }))
+    Ok(Some(Disk { ritz: ritz[..good].iter().map(|r| r.1).collect(), nearest: ritz.first().map(|r| (r.1.lambda, ritz.get(1).map(|q| q.1.lambda))), radius }))
 }
 
 /// How [`lambda_max`] searches the spectrum.
@@ -412,17 +454,19 @@ fn symmetric_stiffness(jac: &JacobianBlocks) -> (Vec<Matrix3<f64>>, Vec<Matrix3<
     (diag, sub)
 }
 
-/// The number of eigenvalues of `K_s` above `mu`, by Sylvester's law of inertia: the
-/// block `L D L^T` factorisation of `K_s - mu I` (`O(n)`) has as many positive eigenvalues
-/// in its diagonal blocks `D_i` as `K_s - mu I` has. `None` when a block is singular.
-fn count_above(stiffness: &(Vec<Matrix3<f64>>, Vec<Matrix3<f64>>), mu: f64) -> Option<usize> {
+/// The number of eigenvalues of the pencil `(K_s, M)` above `mu` (of `K_s` itself for
+/// point masses, `M = I`), by Sylvester's law of inertia: the block `L D L^T`
+/// factorisation of `K_s - mu M` (`O(n)`) has as many positive eigenvalues in its diagonal
+/// blocks `D_i` as `K_s - mu M` has. `None` when a block is singular.
+fn count_above(stiffness: &(Vec<Matrix3<f64>>, Vec<Matrix3<f64>>), masses: Masses, mu: f64) -> Option<usize> {
     let (diag, sub) = stiffness;
+    let (m_diag, m_off) = masses.matrix();
     let mut count = 0;
     let mut prev: Option<Matrix3<f64>> = None;
     for (i, a) in diag.iter().enumerate() {
-        let mut d = a - Matrix3::identity() * mu;
+        let mut d = a - Matrix3::identity() * (mu * m_diag);
         if let Some(inv) = prev {
-            let b = &sub[i - 1];
+            let b = sub[i - 1] - Matrix3::identity() * (mu * m_off);
             d -= b * inv * b.transpose();
         }
         let eig = d.symmetric_eigenvalues();
@@ -446,42 +490,73 @@ fn count_above(stiffness: &(Vec<Matrix3<f64>>, Vec<Matrix3<f64>>), mu: f64) -> O
 pub fn static_index(jac: &JacobianBlocks) -> Option<usize> {
     let ks = symmetric_stiffness(jac);
     // Nudge off a singular block (an eigenvalue of K_s at exactly zero).
-    [0.0, 1e-9, -1e-9].iter().find_map(|&mu| count_above(&ks, mu))
+    [0.0, 1e-9, -1e-9].iter().find_map(|&mu| count_above(&ks, jac.masses, mu))
 }
 
 /// A bound on the real part of every unstable eigenvalue with `|lambda| >= radius`.
 ///
-/// With `u` a unit eigenvector, `lambda = u* D u + u* K u / lambda`, whose real part gives
+/// With `u` an eigenvector scaled to `u* M u = 1`, `lambda = u* D u + u* K u / lambda`,
+/// whose real part gives
 /// `Re lambda (1 - kappa / |lambda|^2) = delta + eta Im lambda / |lambda|^2`, where
-/// `delta = u* D_s u <= delta_max`, the largest eigenvalue of the symmetric part of `D`
-/// (block-diagonal, so the largest of its 3x3 blocks'), `kappa = u* K_s u <= kappa_max`,
-/// the largest eigenvalue of `K_s`, and `|eta| = |u* K_a u| <= |K_a|_inf`, the skew part
-/// of `K`. For `radius^2 > kappa_max` it gives
-/// `Re lambda <= (delta_max + |K_a| / radius) / (1 - kappa_max / radius^2)`. The parts
+/// `delta = u* D_s u <= delta_max`, `kappa = u* K_s u <= kappa_max`, the largest eigenvalue
+/// of the pencil `(K_s, M)`, and `|eta| = |u* K_a u| <= |K_a|_inf / mu_min`, `K_a` the skew
+/// part of `K` and `mu_min` a lower bound on the eigenvalues of `M`. `delta_max` comes from
+/// the largest eigenvalue of the symmetric part of `D` (for point masses block-diagonal,
+/// the largest of its 3x3 blocks'; with neighbours, that plus the norms of the coupling
+/// blocks), over `M`'s smallest or largest eigenvalue as its sign asks. For
+/// `radius^2 > kappa_max` it gives
+/// `Re lambda <= (delta_max + eta_max / radius) / (1 - kappa_max / radius^2)`. The parts
 /// that do not depend on the radius are computed once.
 struct OutsideBound {
     delta: f64,
     eta: f64,
     stiffness: (Vec<Matrix3<f64>>, Vec<Matrix3<f64>>),
+    masses: Masses,
+}
+
+/// Bounds on the eigenvalues of the mass matrix over `m` (diagonally dominant).
+fn mass_range(masses: Masses) -> (f64, f64) {
+    let (d, o) = masses.matrix();
+    (d - 2.0 * o, d + 2.0 * o)
+}
+
+/// The infinity norm of row `a` of node `i` of the block-tridiagonal matrix whose blocks
+/// `f(diag, below, above)` gives, summed over the three blocks of the row.
+fn row_sum(n: usize, i: usize, a: usize, block: impl Fn(usize, usize) -> Matrix3<f64>) -> f64 {
+    let row = |m: Matrix3<f64>| (0..3).map(|c| m[(a, c)].abs()).sum::<f64>();
+    let mut s = row(block(i, i));
+    if i > 0 {
+        s += row(block(i, i - 1));
+    }
+    if i + 1 < n {
+        s += row(block(i, i + 1));
+    }
+    s
+}
+
+/// The block of `K` (`damping` false) or `D` at node row `i`, column `j` (neighbours).
+fn block(jac: &JacobianBlocks, damping: bool, i: usize, j: usize) -> Matrix3<f64> {
+    let (diag, below, above) = if damping { (&jac.d, &jac.d_below, &jac.d_above) } else { (&jac.k_diag, &jac.k_below, &jac.k_above) };
+    match j + 1 == i {
+        true => below[i - 1],
+        false if j == i => diag[i],
+        false => above[i],
+    }
 }
 
 impl OutsideBound {
     fn new(jac: &JacobianBlocks) -> Self {
         let n = jac.nodes();
-        let delta = jac.d.iter().map(|d| ((d + d.transpose()) * 0.5).symmetric_eigenvalues().max()).fold(f64::NEG_INFINITY, f64::max);
-        let skew = |i: usize, a: usize| -> f64 {
-            let row = |m: &Matrix3<f64>, t: &Matrix3<f64>| (0..3).map(|c| 0.5 * (m[(a, c)] - t[(c, a)]).abs()).sum::<f64>();
-            let mut s = row(&jac.k_diag[i], &jac.k_diag[i]);
-            if i > 0 {
-                s += row(&jac.k_below[i - 1], &jac.k_above[i - 1]);
-            }
-            if i + 1 < n {
-                s += row(&jac.k_above[i], &jac.k_below[i]);
-            }
-            s
-        };
-        let eta = (0..n).flat_map(|i| (0..3).map(move |a| (i, a))).map(|(i, a)| skew(i, a)).fold(0.0, f64::max);
-        OutsideBound { delta, eta, stiffness: symmetric_stiffness(jac) }
+        let (low, high) = mass_range(jac.masses);
+        let sym = |m: Matrix3<f64>| (m + m.transpose()) * 0.5;
+        let coupling = |i: usize, j: usize| (block(jac, true, i, j) + block(jac, true, j, i).transpose()).norm() * 0.5;
+        let symmetric_damping = (0..n)
+            .map(|i| sym(jac.d[i]).symmetric_eigenvalues().max() + if i > 0 { coupling(i, i - 1) } else { 0.0 } + if i + 1 < n { coupling(i, i + 1) } else { 0.0 })
+            .fold(f64::NEG_INFINITY, f64::max);
+        let delta = symmetric_damping / if symmetric_damping > 0.0 { low } else { high };
+        let skew = |i: usize, j: usize| (block(jac, false, i, j) - block(jac, false, j, i).transpose()) * 0.5;
+        let eta = (0..n).flat_map(|i| (0..3).map(move |a| (i, a))).map(|(i, a)| row_sum(n, i, a, skew)).fold(0.0, f64::max) / low;
+        OutsideBound { delta, eta, stiffness: symmetric_stiffness(jac), masses: jac.masses }
     }
 
     /// The bound for eigenvalues with `|lambda| >= radius`: infinity where `radius` is too
@@ -490,34 +565,28 @@ impl OutsideBound {
         if !radius.is_finite() {
             return f64::NEG_INFINITY;
         }
-        // The smallest of a few levels above which K_s has no eigenvalue bounds kappa_max.
+        // The smallest of a few levels above which (K_s, M) has no eigenvalue bounds kappa_max.
         let r2 = radius * radius;
-        let Some(kappa) = [0.0, r2 / 16.0, r2 / 4.0, r2 / 2.0].into_iter().find(|&mu| count_above(&self.stiffness, mu) == Some(0)) else {
+        let Some(kappa) = [0.0, r2 / 16.0, r2 / 4.0, r2 / 2.0].into_iter().find(|&mu| count_above(&self.stiffness, self.masses, mu) == Some(0)) else {
             return f64::INFINITY;
         };
         (self.delta + self.eta / radius).max(0.0) / (1.0 - kappa / r2)
     }
 }
 
-/// A bound on the moduli of the eigenvalues: `|lambda|^2 <= |lambda| |D| + |K|` in the
-/// infinity norm.
+/// A bound on the moduli of the eigenvalues: `|lambda|^2 <= |lambda| |M^-1 D| + |M^-1 K|`
+/// in the infinity norm, with `|M^-1| <= 1 / mu_min` (`M` diagonally dominant).
 fn spectral_bound(jac: &JacobianBlocks) -> f64 {
     let n = jac.nodes();
-    let row = |b: &Matrix3<f64>, a: usize| (0..3).map(|c| b[(a, c)].abs()).sum::<f64>();
+    let inverse_mass = 1.0 / mass_range(jac.masses).0;
     let (mut k, mut d) = (0.0f64, 0.0f64);
     for i in 0..n {
         for a in 0..3 {
-            let mut s = row(&jac.k_diag[i], a);
-            if i > 0 {
-                s += row(&jac.k_below[i - 1], a);
-            }
-            if i + 1 < n {
-                s += row(&jac.k_above[i], a);
-            }
-            k = k.max(s);
-            d = d.max(row(&jac.d[i], a));
+            k = k.max(row_sum(n, i, a, |i, j| block(jac, false, i, j)));
+            d = d.max(row_sum(n, i, a, |i, j| block(jac, true, i, j)));
         }
     }
+    let (k, d) = (k * inverse_mass, d * inverse_mass);
     0.5 * (d + (d * d + 4.0 * k).sqrt())
 }
 
@@ -539,132 +608,194 @@ fn spectral_bound(jac: &JacobianBlocks) -> f64 {
 /// assert!((fast.lambda_max - lambda_max(&jac.dense()).unwrap()).abs() < 1e-6);
 /// ```
 pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
-    let mut runs: Vec<(f64, Vec<c64>)> = Vec::new();
-    let (mut shifts, mut placing) = (0, 0);
-    let mut slowest_mode = None;
-    // The eigenvalues in the disk of a shift at `sigma`, upper half-plane, by increasing
-    // frequency, kept with the shift's frequency; returns their index and the disk's
-    // radius. A shift on an eigenvalue is nudged; where the disk holds no converged
-    // eigenvalue, the shift moves to the nearest Ritz value, which then converges fast (as
-    // in Rayleigh quotient iteration).
-    let mut run = |sigma: c64, steps: usize, runs: &mut Vec<(f64, Vec<c64>)>| -> Result<Option<(usize, f64)>> {
+    let mut found = Found::new(jac, search);
+    let index = static_index(jac);
+    let mut confirmed = found.origin(index)?;
+    if !confirmed {
+        // The upper edge of the spectrum: the fast modes of the stiff links.
+        let top = spectral_bound(jac);
+        found.place(top, search.edge_steps)?;
+        let (_, edge) = found.climb(found.best().unwrap_or_default(), top)?;
+        confirmed = edge;
+        if jac.masses == Masses::Rods {
+            // A rod's air acts at its middle, which the shortest transverse waves hardly
+            // move: the top of the slow band may be the least damped mode too.
+            if let Some(b) = found.place(transverse_edge(jac), search.axis_steps)? {
+                let (_, slow) = found.climb(b, top)?;
+                confirmed &= slow;
+            }
+        }
+    }
+    let best = found.best().ok_or_else(|| Error::NotConverged("shift-invert Arnoldi found no eigenvalue".into()))?;
+    let eigenvalue = found.refine(best)?;
+    Ok(Rightmost { lambda_max: eigenvalue.re, eigenvalue, shifts: found.shifts, confirmed, static_index: index, slowest: found.slowest })
+}
+
+/// Where the slow (transverse) band of the spectrum ends: `|lambda|` of the shortest
+/// transverse wave, `sqrt(2 kappa / mu_min)`, with `kappa` the largest transverse stiffness
+/// of a node (the smallest eigenvalue by size of a diagonal block of `K`: across the plane
+/// of its two links only their tension holds a node).
+fn transverse_edge(jac: &JacobianBlocks) -> f64 {
+    let kappa = jac
+        .k_diag
+        .iter()
+        .map(|k| {
+            let mut e: Vec<f64> = ((k + k.transpose()) * 0.5).symmetric_eigenvalues().iter().map(|e| e.abs()).collect();
+            e.sort_by(f64::total_cmp);
+            e[0]
+        })
+        .fold(0.0, f64::max);
+    (2.0 * kappa / mass_range(jac.masses).0).sqrt()
+}
+
+/// The eigenvalues [`lambda_max`] has found: per shift, its frequency and the converged
+/// eigenvalues in its disk, upper half-plane, by increasing frequency.
+struct Found<'a> {
+    jac: &'a JacobianBlocks,
+    search: &'a Search,
+    runs: Vec<(f64, Vec<c64>)>,
+    shifts: usize,
+    slowest: Option<f64>,
+}
+
+impl<'a> Found<'a> {
+    fn new(jac: &'a JacobianBlocks, search: &'a Search) -> Self {
+        Found { jac, search, runs: Vec::new(), shifts: 0, slowest: None }
+    }
+
+    fn best(&self) -> Option<c64> {
+        self.runs.iter().flat_map(|r| r.1.iter().copied()).max_by(|a, b| a.re.total_cmp(&b.re))
+    }
+
+    /// The eigenvalues in the disk of a shift at `sigma`, kept; returns their run's index
+    /// and the disk's radius. A shift on an eigenvalue is nudged; where the disk holds no
+    /// converged eigenvalue, the shift moves to the nearest Ritz value, which then
+    /// converges fast (as in Rayleigh quotient iteration).
+    fn run(&mut self, sigma: c64, steps: usize) -> Result<Option<(usize, f64)>> {
         let mut s = sigma;
         for _ in 0..4 {
-            shifts += 1;
+            self.shifts += 1;
             // A real shift keeps the run real.
-            let found = if s.im == 0.0 { shift_invert(jac, s.re, steps, search.tolerance)? } else { shift_invert(jac, s, steps, search.tolerance)? };
+            let tolerance = self.search.tolerance;
+            let found = if s.im == 0.0 { shift_invert(self.jac, s.re, steps, tolerance)? } else { shift_invert(self.jac, s, steps, tolerance)? };
             match found {
                 None => s += c64::new(1e-6 * (1.0 + s.norm()), 1e-6 * (1.0 + s.norm())),
                 Some(found) if found.ritz.is_empty() => match found.nearest {
-                    // Near it, not on it (see the climb below): off by half the gap to
-                    // the next Ritz value, the local spacing of the spectrum.
+                    // Near it, not on it (see the climb): off by half the gap to the next
+                    // Ritz value, the local spacing of the spectrum.
                     Some((z, next)) => s = c64::new(0.5 * next.map_or((z - s).norm(), |y| (y - z).norm()), z.im.abs()),
                     None => return Ok(None),
                 },
-                Some(found) => {
-                    // At the origin the nearest converged Ritz value is the slowest mode.
-                    if s == c64::new(0.0, 0.0) {
-                        slowest_mode = found.ritz.first().map(|r| r.lambda.norm()).or(slowest_mode);
-                    }
-                    let mut up: Vec<c64> = found.ritz.iter().map(|r| r.lambda).filter(|z| z.im >= -1e-9 * (1.0 + z.norm())).collect();
-                    up.sort_by(|a, b| a.im.total_cmp(&b.im));
-                    if up.is_empty() {
-                        return Ok(None);
-                    }
-                    runs.push((s.im, up));
-                    return Ok(Some((runs.len() - 1, found.radius)));
-                }
+                Some(found) => return Ok(self.keep(s, &found)),
             }
         }
         Ok(None)
-    };
-    let best_of = |runs: &[(f64, Vec<c64>)]| runs.iter().flat_map(|r| r.1.iter().copied()).max_by(|a, b| a.re.total_cmp(&b.re));
-    // The origin: every unstable eigenvalue is there. Its disk holds lambda_max when the
-    // best eigenvalue in it beats the bound on all unstable ones outside it. A statically
-    // unstable configuration (Kelvin-Tait-Chetaev) whose unstable eigenvalue is not yet
-    // certain gets a longer Arnoldi run.
-    let index = static_index(jac);
-    let mut steps = search.origin_steps;
-    let mut confirmed = false;
-    let mut bound = None;
-    loop {
-        runs.clear();
-        let radius = run(c64::new(0.0, 0.0), steps, &mut runs)?.map_or(0.0, |r| r.1);
-        let best = best_of(&runs).map_or(f64::NEG_INFINITY, |b| b.re);
-        if best > 0.0 && best > bound.get_or_insert_with(|| OutsideBound::new(jac)).at(radius) {
-            confirmed = true;
-            break;
-        }
-        // Worth a longer run: an unstable eigenvalue not yet certain to be the largest, or
-        // (once) a statically unstable configuration with none found yet.
-        let worth = best > 0.0 || index != Some(0) && steps < 2 * search.origin_steps;
-        if !worth || steps >= search.max_origin_steps.min(6 * jac.nodes()) {
-            break;
-        }
-        steps *= 2;
     }
-    if !confirmed {
-        // The upper edge of the spectrum: a short run at the spectral bound places the
-        // top eigenvalue, then a long one there finds those below it.
-        let top = spectral_bound(jac);
-        let same = |a: c64, b: c64| (a - b).norm() <= 1e-6 * (1.0 + a.norm());
-        placing += 1;
-        if let Some(found) = shift_invert(jac, c64::new(0.0, top), SHORT_STEPS, search.tolerance)? {
-            if let Some((z, next)) = found.nearest {
-                let gap = next.map_or((z - c64::new(0.0, top)).norm(), |y| (y - z).norm());
-                run(c64::new(0.5 * gap, z.im.abs()), search.edge_steps, &mut runs)?;
-            }
+
+    fn keep(&mut self, s: c64, found: &Disk) -> Option<(usize, f64)> {
+        // At the origin the nearest converged Ritz value is the slowest mode.
+        if s == c64::new(0.0, 0.0) {
+            self.slowest = found.ritz.first().map(|r| r.lambda.norm()).or(self.slowest);
         }
-        // Climb from the best eigenvalue so far: it is the largest near it once a disk
-        // holds NEIGHBOURS of its neighbours on each side, all smaller (or better by no
-        // more than `flat`), or NEIGHBOURS twice over below it at the spectrum's upper
-        // edge. Otherwise shift near it, off it by half the gap to its nearest known
-        // neighbour (on it, its `theta` would dwarf theirs and round-off hide them), and
-        // move to the best there.
-        let settled = |runs: &[(f64, Vec<c64>)], b: c64| {
-            runs.iter().any(|(_, up)| {
-                up.iter().position(|&z| same(z, b)).is_some_and(|k| {
-                    let above = up.len() - 1 - k;
-                    up.iter().all(|z| z.re <= b.re + search.flat) && k >= NEIGHBOURS && (above >= NEIGHBOURS || above == 0 && k >= 2 * NEIGHBOURS)
-                })
-            })
-        };
-        let mut steps = search.axis_steps;
-        let mut b = best_of(&runs).unwrap_or_default();
-        for _ in 0..2 * jac.nodes() {
-            if settled(&runs, b) {
-                confirmed = true;
-                break;
+        let mut up: Vec<c64> = found.ritz.iter().map(|r| r.lambda).filter(|z| z.im >= -1e-9 * (1.0 + z.norm())).collect();
+        up.sort_by(|a, b| a.im.total_cmp(&b.im));
+        if up.is_empty() {
+            return None;
+        }
+        self.runs.push((s.im, up));
+        Some((self.runs.len() - 1, found.radius))
+    }
+
+    /// The origin, where every unstable eigenvalue is: its disk holds `lambda_max` when the
+    /// best eigenvalue in it beats the bound on all unstable ones outside it (then `true`).
+    /// A statically unstable configuration (Kelvin-Tait-Chetaev) whose unstable eigenvalue
+    /// is not yet certain gets a longer Arnoldi run.
+    fn origin(&mut self, index: Option<usize>) -> Result<bool> {
+        let mut steps = self.search.origin_steps;
+        let mut bound = None;
+        loop {
+            self.runs.clear();
+            let radius = self.run(c64::new(0.0, 0.0), steps)?.map_or(0.0, |r| r.1);
+            let best = self.best().map_or(f64::NEG_INFINITY, |b| b.re);
+            if best > 0.0 && best > bound.get_or_insert_with(|| OutsideBound::new(self.jac)).at(radius) {
+                return Ok(true);
             }
-            let gap = runs.iter().flat_map(|r| r.1.iter()).map(|z| (z - b).norm()).filter(|&d| d > 1e-6 * (1.0 + b.norm())).fold(top / jac.nodes() as f64, f64::min);
-            let Some((i, _)) = run(c64::new(0.5 * gap, b.im), steps, &mut runs)? else { break };
-            let next = runs[i].1.iter().copied().max_by(|x, y| x.re.total_cmp(&y.re)).unwrap_or(b);
-            if next.re > b.re + search.flat {
-                (b, steps) = (next, search.axis_steps);
-            } else if !settled(&runs, b) {
-                if steps >= search.edge_steps {
+            // Worth a longer run: an unstable eigenvalue not yet certain to be the largest,
+            // or (once) a statically unstable configuration with none found yet.
+            let worth = best > 0.0 || index != Some(0) && steps < 2 * self.search.origin_steps;
+            if !worth || steps >= self.search.max_origin_steps.min(6 * self.jac.nodes()) {
+                return Ok(false);
+            }
+            steps *= 2;
+        }
+    }
+
+    /// A short run at frequency `at` places the eigenvalue nearest it, then a run of
+    /// `steps` there finds those around it; returns the best of them.
+    fn place(&mut self, at: f64, steps: usize) -> Result<Option<c64>> {
+        self.shifts += 1;
+        let Some(found) = shift_invert(self.jac, c64::new(0.0, at), SHORT_STEPS, self.search.tolerance)? else { return Ok(None) };
+        let Some((z, next)) = found.nearest else { return Ok(None) };
+        let gap = next.map_or((z - c64::new(0.0, at)).norm(), |y| (y - z).norm());
+        let Some((i, _)) = self.run(c64::new(0.5 * gap, z.im.abs()), steps)? else { return Ok(None) };
+        Ok(self.runs[i].1.iter().copied().max_by(|x, y| x.re.total_cmp(&y.re)))
+    }
+
+    /// Whether `b` is the largest near it: a disk holds NEIGHBOURS of its neighbours on each
+    /// side, all smaller (or better by no more than `flat`), or NEIGHBOURS twice over below
+    /// it at the spectrum's upper edge.
+    fn settled(&self, b: c64) -> bool {
+        let same = |a: c64| (a - b).norm() <= 1e-6 * (1.0 + a.norm());
+        self.runs.iter().any(|(_, up)| {
+            up.iter().position(|&z| same(z)).is_some_and(|k| {
+                let above = up.len() - 1 - k;
+                up.iter().all(|z| z.re <= b.re + self.search.flat) && k >= NEIGHBOURS && (above >= NEIGHBOURS || above == 0 && k >= 2 * NEIGHBOURS)
+            })
+        })
+    }
+
+    /// Climbs along the axis from `b` until it is [`Found::settled`]: shifts near it, off
+    /// it by half the gap to its nearest known neighbour (on it, its `theta` would dwarf
+    /// theirs and round-off hide them), and moves to the best there. Returns where it
+    /// stopped and whether it settled; `top` bounds the spectrum.
+    fn climb(&mut self, mut b: c64, top: f64) -> Result<(c64, bool)> {
+        let mut steps = self.search.axis_steps;
+        for _ in 0..2 * self.jac.nodes() {
+            if self.settled(b) {
+                return Ok((b, true));
+            }
+            let gap = self.runs.iter().flat_map(|r| r.1.iter()).map(|z| (z - b).norm()).filter(|&d| d > 1e-6 * (1.0 + b.norm())).fold(top / self.jac.nodes() as f64, f64::min);
+            let Some((i, _)) = self.run(c64::new(0.5 * gap, b.im), steps)? else { break };
+            let next = self.runs[i].1.iter().copied().max_by(|x, y| x.re.total_cmp(&y.re)).unwrap_or(b);
+            if next.re > b.re + self.search.flat {
+                (b, steps) = (next, self.search.axis_steps);
+            } else if !self.settled(b) {
+                if steps >= self.search.edge_steps {
                     break;
                 }
                 steps *= 2;
             }
         }
+        Ok((b, false))
     }
-    let mut eigenvalue = best_of(&runs).ok_or_else(|| Error::NotConverged("shift-invert Arnoldi found no eigenvalue".into()))?;
-    // Refine it with a shift close by. Found far from its shift, an eigenvalue carries the
-    // round-off of the solves, `eps cond(Q(sigma))` relative to the largest `theta`, which
-    // the residual estimate does not see (at the origin `cond(Q(0)) = cond(K)`, 1e10 at
-    // 20 links: 5e-6 1/s on an eigenvalue 19 1/s out). Close by, that error shrinks with
-    // the distance.
-    let near = 1e-3 * (1.0 + eigenvalue.norm());
-    placing += 1;
-    if let Some(found) = shift_invert(jac, eigenvalue + c64::new(near, near), SHORT_STEPS, search.tolerance)? {
-        if let Some(r) = found.ritz.iter().min_by(|a, b| (a.lambda - eigenvalue).norm().total_cmp(&(b.lambda - eigenvalue).norm())) {
-            if (r.lambda - eigenvalue).norm() < 10.0 * near {
-                eigenvalue = c64::new(r.lambda.re, r.lambda.im.abs());
+
+    /// `eigenvalue` refined with a shift close by. Found far from its shift, an eigenvalue
+    /// carries the round-off of the solves, `eps cond(Q(sigma))` relative to the largest
+    /// `theta`, which the residual estimate does not see (at the origin
+    /// `cond(Q(0)) = cond(K)`, 1e10 at 20 links: 5e-6 1/s on an eigenvalue 19 1/s out).
+    /// Close by, that error shrinks with the distance.
+    fn refine(&mut self, eigenvalue: c64) -> Result<c64> {
+        let near = 1e-3 * (1.0 + eigenvalue.norm());
+        self.shifts += 1;
+        if let Some(found) = shift_invert(self.jac, eigenvalue + c64::new(near, near), SHORT_STEPS, self.search.tolerance)? {
+            if let Some(r) = found.ritz.iter().min_by(|a, b| (a.lambda - eigenvalue).norm().total_cmp(&(b.lambda - eigenvalue).norm())) {
+                if (r.lambda - eigenvalue).norm() < 10.0 * near {
+                    return Ok(c64::new(r.lambda.re, r.lambda.im.abs()));
+                }
             }
         }
+        Ok(eigenvalue)
     }
-    Ok(Rightmost { lambda_max: eigenvalue.re, eigenvalue, shifts: shifts + placing, confirmed, static_index: index, slowest: slowest_mode })
 }
 
 /// The slowest mode's rate, the smallest `|lambda|` of the Jacobian (1/s): the eigenvalue
@@ -694,7 +825,7 @@ pub fn lag(jac: &JacobianBlocks, a: &[f64]) -> Result<Option<Vec<f64>>> {
     crate::error::check_count("a.len()", a.len(), 3 * n, 3 * n)?;
     // Q(0) = -K, so x = Q(0)^-1 D a.
     let Some(lu) = BandLu::new(jac, 0.0) else { return Ok(None) };
-    let mut x: Vec<f64> = (0..a.len()).map(|k| (0..3).map(|c| jac.d[k / 3][(k % 3, c)] * a[3 * (k / 3) + c]).sum()).collect();
+    let mut x = times_damping(jac, a);
     lu.solve(&mut x);
     Ok(Some(x))
 }
@@ -792,17 +923,17 @@ mod tests {
     fn agrees_with_the_dense_eigenvalues_over_the_cube() {
         // The closing note's large sample is `cargo bench --bench agreement`; this one is
         // small enough for every test run.
-        for (links, count) in [(10, 60), (20, 60), (40, 30), (80, 10)] {
-            let m = model(links);
+        for (links, count, masses) in [(10, 60, Masses::Points), (20, 60, Masses::Points), (40, 30, Masses::Points), (80, 10, Masses::Points), (10, 40, Masses::Rods), (20, 40, Masses::Rods), (40, 30, Masses::Rods), (80, 10, Masses::Rods)] {
+            let m = model(links).with_masses(masses);
             let (mut stable, mut unstable) = (0, 0);
             for q in points(count, 7 + links as u64) {
                 let Some(jac) = blocks(&m, q) else { continue };
                 let dense = dynamics::lambda_max(&jac.dense()).unwrap();
                 let fast = lambda_max(&jac, &Search::default()).unwrap();
-                assert!((fast.lambda_max - dense).abs() <= 1e-6, "N = {links} at {q:?}: {} vs dense {dense}", fast.lambda_max);
+                assert!((fast.lambda_max - dense).abs() <= 1e-6, "N = {links}, {masses:?} at {q:?}: {} vs dense {dense}", fast.lambda_max);
                 if dense > 0.0 {
                     unstable += 1;
-                    assert!(fast.confirmed, "N = {links} at {q:?}: unstable but not certified");
+                    assert!(fast.confirmed, "N = {links}, {masses:?} at {q:?}: unstable but not certified");
                 } else {
                     stable += 1;
                 }
@@ -842,9 +973,8 @@ mod tests {
 
     #[test]
     fn no_eigenvalue_outside_the_disk_beats_the_bound() {
-        let m = model(10);
-        for q in [(17.0, 0.3, 0.4), (21.0, 19.96, 0.153), (3.0, 2.0, 0.3), (33.4, 1.32, 0.826)] {
-            let jac = blocks(&m, q).unwrap();
+        for (q, masses) in [(17.0, 0.3, 0.4), (21.0, 19.96, 0.153), (3.0, 2.0, 0.3), (33.4, 1.32, 0.826)].into_iter().flat_map(|q| [(q, Masses::Points), (q, Masses::Rods)]) {
+            let jac = blocks(&model(10).with_masses(masses), q).unwrap();
             let ev = dynamics::eigenvalues(&jac.dense()).unwrap();
             let outside = OutsideBound::new(&jac);
             for radius in [20.0, 50.0, 200.0, 1e4] {

@@ -32,7 +32,7 @@ pub fn rods(model: &LumpedModel, p: &Point, r: f64, h: f64) -> Result<(Vec<Vecto
 /// The springs' steady shape (node positions, m) near `p` with the top at signed radius
 /// `r` and height `h`, with air if the model has it.
 pub fn springs(model: &LumpedModel, p: &Point, r: f64, h: f64) -> Result<Vec<Vector3<f64>>> {
-    match with_top(&model.chain, p, model.links, model.stiffness, r, h) {
+    match with_top(&model.chain, p, model.links, model.stiffness, model.masses, r, h) {
         Ok(matched) => model.steady_shape(&matched),
         Err(Error::NotConverged(_)) => {
             let (x, tensions) = rods(model, p, r, h)?;
