@@ -2,13 +2,13 @@
 //! eigenvalues over a random sample of the paper's cube, at N = 10, 20, 40, 80 links: the
 //! verdicts, the largest difference in `lambda_max`, and every point where they differ by
 //! more than 1e-6 1/s; and the mean cost of each per point (both timed alike, one after
-//! the other on the same thread, two threads at once). Run with
-//! `cargo bench --bench agreement` (about 3 minutes on 2 cores); `ROTCHAIN_AGREEMENT_POINTS`
-//! sets the sample size per N (default 2000).
+//! the other on the same thread, two threads at once), for point masses and for rods. Run
+//! with `cargo bench --bench agreement`; `ROTCHAIN_AGREEMENT_POINTS` sets the sample size
+//! per N (default 2000) and `ROTCHAIN_AGREEMENT_LINKS` the N (default `10,20,40,80`).
 
 use rayon::prelude::*;
 use rotchain::dynamics::{lambda_max, Air, LumpedModel};
-use rotchain::lumped::PAPER_STIFFNESS;
+use rotchain::lumped::{Masses, PAPER_STIFFNESS};
 use rotchain::spectrum::{self, Search};
 use rotchain::Chain;
 use std::time::Instant;
@@ -29,11 +29,12 @@ fn main() {
     let count = std::env::var("ROTCHAIN_AGREEMENT_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let chain = Chain::default();
     println!(
-        "{:>4} {:>6} {:>7} {:>9} {:>10} {:>12} {:>11} {:>10} {:>14} {:>6}",
-        "N", "points", "stable", "verdicts", "agreement", "max |diff|", "uncertified", "dense ms", "structured ms", "ratio"
+        "{:>6} {:>4} {:>6} {:>7} {:>9} {:>10} {:>12} {:>11} {:>10} {:>14} {:>6}",
+        "masses", "N", "points", "stable", "verdicts", "agreement", "max |diff|", "uncertified", "dense ms", "structured ms", "ratio"
     );
-    for links in [10usize, 20, 40, 80] {
-        let model = LumpedModel::new(chain, links, PAPER_STIFFNESS, Some(Air::default())).unwrap();
+    let links_list: Vec<usize> = std::env::var("ROTCHAIN_AGREEMENT_LINKS").ok().map_or(vec![10, 20, 40, 80], |s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect());
+    for (masses, links) in [Masses::Points, Masses::Rods].into_iter().flat_map(|m| links_list.iter().map(move |&n| (m, n))) {
+        let model = LumpedModel::new(chain, links, PAPER_STIFFNESS, Some(Air::default())).unwrap().with_masses(masses);
         let rows: Vec<([f64; 3], f64, spectrum::Rightmost, [f64; 2])> = points(count, 0x5EED + links as u64)
             .into_par_iter()
             .filter_map(|q| {
@@ -54,7 +55,8 @@ fn main() {
         let uncertified = rows.iter().filter(|r| !r.2.confirmed).count();
         let (td, ts) = (rows.iter().map(|r| r.3[0]).sum::<f64>(), rows.iter().map(|r| r.3[1]).sum::<f64>());
         println!(
-            "{links:>4} {n:>6} {stable:>7} {same:>9} {:>9.3}% {worst:>12.2e} {uncertified:>11} {:>10.3} {:>14.3} {:>6.1}",
+            "{:>6} {links:>4} {n:>6} {stable:>7} {same:>9} {:>9.3}% {worst:>12.2e} {uncertified:>11} {:>10.3} {:>14.3} {:>6.1}",
+            format!("{masses:?}").to_lowercase(),
             100.0 * same as f64 / n as f64,
             1e3 * td / n as f64,
             1e3 * ts / n as f64,

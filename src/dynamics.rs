@@ -77,7 +77,7 @@ pub enum Eigensolver {
 }
 
 /// From how many links [`Eigensolver::Auto`] uses the structured eigensolver.
-pub const STRUCTURED_FROM_LINKS: usize = 40;
+pub const STRUCTURED_FROM_LINKS: usize = 20;
 
 /// The lumped model of a chain: `links` springs of stiffness `stiffness`, in `air`.
 #[derive(Debug, Clone, Copy, PartialEq)]

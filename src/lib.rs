@@ -25,7 +25,6 @@ pub mod error;
 pub mod grid;
 pub mod inverse;
 pub mod lumped;
-pub mod rod_stability;
 pub mod rods;
 pub mod saddle;
 pub mod ode;

@@ -11,7 +11,7 @@ use crate::dynamics::{eigenvalues, Air, Eigensolver, Linearisation, LumpedModel}
 use crate::sweep::{converged_sweep, sweep, Converged, Convergence, Record};
 use crate::error::{Error, Result};
 use crate::inverse::{solve_controls, Search};
-use crate::lumped::equilibrium;
+use crate::lumped::{equilibrium, Masses};
 use crate::ode::Tolerance;
 use crate::shape::{profile, FixedEnd, Point};
 use crate::ensemble::{ensemble, Perturbation};
@@ -93,6 +93,14 @@ fn outcome_name(o: Outcome) -> &'static str {
         Outcome::Reached => "reached",
         Outcome::Fold => "fold",
         Outcome::LeftCube => "left the cube",
+    }
+}
+
+fn masses_of(name: &str) -> PyResult<Masses> {
+    match name {
+        "points" => Ok(Masses::Points),
+        "rods" => Ok(Masses::Rods),
+        other => Err(PyValueError::new_err(format!("mass = {other:?} is not one of 'points', 'rods'"))),
     }
 }
 
@@ -297,10 +305,13 @@ impl PyChain {
         Ok((br.t.clone(), col(|p| p.lbar), col(|p| p.tbar), col(|p| p.c), outcome))
     }
 
-    /// The drag-free lumped equilibrium; a dict with positions `(N+1, 3)` and tensions `(N,)`.
-    fn lumped<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64) -> PyResult<Bound<'py, PyDict>> {
+    /// The drag-free lumped equilibrium with link masses `mass` (`points` or `rods`); a dict
+    /// with positions `(N+1, 3)` and tensions `(N,)`.
+    #[pyo3(signature = (lbar, tbar, c, links, stiffness, mass="points"))]
+    fn lumped<'py>(&self, py: Python<'py>, lbar: f64, tbar: f64, c: f64, links: usize, stiffness: f64, mass: &str) -> PyResult<Bound<'py, PyDict>> {
         let chain = self.inner;
-        let eq = compute(py, || equilibrium(&chain, &chain.point(lbar, tbar, c)?, links, stiffness))?;
+        let masses = masses_of(mass)?;
+        let eq = compute(py, || equilibrium(&chain, &chain.point(lbar, tbar, c)?, links, stiffness, masses))?;
         let residual = eq.residual(&chain);
         let d = PyDict::new(py);
         d.set_item("positions", rows3_array(py, &eq.positions)?)?;
@@ -369,10 +380,11 @@ struct PyLumpedModel {
 impl PyLumpedModel {
     /// `air` is `(density, c_f, c_n)` or `None`; `with_air` linearises about the exact
     /// equilibrium with air instead of the drag-free one; `eigensolver` is `dense`,
-    /// `structured` or `auto`.
+    /// `structured` or `auto`; `mass` is `points` or `rods`.
     #[new]
-    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false, eigensolver="auto"))]
-    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool, eigensolver: &str) -> PyResult<Self> {
+    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false, eigensolver="auto", mass="points"))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool, eigensolver: &str, mass: &str) -> PyResult<Self> {
         let air = air.map(|(d, f, n)| Air::new(d, f, n)).transpose().map_err(to_py)?;
         let model = LumpedModel::new(chain.inner, links, stiffness, air).map_err(to_py)?;
         let lin = if with_air { Linearisation::WithAir } else { Linearisation::DragFree };
@@ -382,7 +394,7 @@ impl PyLumpedModel {
             "auto" => Eigensolver::Auto,
             other => return Err(PyValueError::new_err(format!("eigensolver = {other:?} is not one of dense, structured, auto"))),
         };
-        Ok(PyLumpedModel { inner: model.linearised_about(lin).solved_by(solver) })
+        Ok(PyLumpedModel { inner: model.linearised_about(lin).solved_by(solver).with_masses(masses_of(mass)?) })
     }
 
     /// The exact equilibrium with air: positions `(N+1, 3)`, stretch tensions, residual.

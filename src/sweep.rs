@@ -1,8 +1,10 @@
 //! The stability sweep: everything the atlas records about one point of the cube, and the
 //! same over many points in parallel (MODEL.md section 4).
 
+use crate::chain::Controls;
 use crate::dynamics::LumpedModel;
-use crate::error::{check_open, Result};
+use crate::error::{check_open, Error, Result};
+use crate::lumped::with_top;
 use crate::ode::Tolerance;
 use crate::shape::Point;
 
@@ -31,13 +33,20 @@ pub struct Record {
     pub max_tension: f64,
 }
 
-/// The record of one cube point.
+/// The record of one cube point, its lumped equilibrium that of the cube point itself.
 pub fn record(model: &LumpedModel, p: &Point, tol: &Tolerance) -> Result<Record> {
     let q = model.chain.forward(p, tol)?;
-    let eq = model.equilibrium(p)?;
+    lumped_record(model, &q, p)
+}
+
+/// The record of a cube point whose continuous shape is `q`, with the lumped model
+/// evaluated at the cube point `at` (the point itself, or the lumped configuration with
+/// `q`'s top).
+fn lumped_record(model: &LumpedModel, q: &Controls, at: &Point) -> Result<Record> {
+    let eq = model.equilibrium(at)?;
     let top = eq.top();
     Ok(Record {
-        lambda_max: model.lambda_max(&model.blocks_from(&eq, p)?)?,
+        lambda_max: model.lambda_max(&model.blocks_from(&eq, at)?)?,
         crossings: q.crossings,
         lobes: q.lobes,
         r: q.r,
@@ -59,7 +68,7 @@ pub fn sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64], tol: &T
 /// When a record counts as converged in the number of links.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Convergence {
-    /// The most links to try.
+    /// The most links to try: the model's links times a power of two.
     pub max_links: usize,
     /// `lambda_max` has converged when it changes by at most
     /// `max(lambda_atol, lambda_rtol |lambda_max|)` on doubling the links.
@@ -68,6 +77,31 @@ pub struct Convergence {
     pub lambda_atol: f64,
     /// A configuration is stable when `lambda_max` is at most this, 1/s.
     pub stable_below: f64,
+}
+
+impl Convergence {
+    /// Checks the tolerances, and that `max_links` is `links` doubled zero or more times.
+    pub fn check(&self, links: usize) -> Result<()> {
+        check_open("lambda_rtol", self.lambda_rtol, 0.0, f64::INFINITY)?;
+        check_open("lambda_atol", self.lambda_atol, 0.0, f64::INFINITY)?;
+        check_open("stable_below", self.stable_below, f64::NEG_INFINITY, f64::INFINITY)?;
+        let ratio = self.max_links / links.max(1);
+        if self.max_links < links || self.max_links % links.max(1) != 0 || !ratio.is_power_of_two() {
+            return Err(Error::InvalidParameter {
+                name: "max_links",
+                value: self.max_links as f64,
+                allowed: format!("{links} times a power of two ({links}, {}, {}, ...)", 2 * links, 4 * links),
+            });
+        }
+        Ok(())
+    }
+
+    /// Whether `lambda_max` moving from `coarse` to `fine` keeps the verdict and stays
+    /// within the tolerance.
+    fn settled(&self, coarse: f64, fine: f64) -> bool {
+        let verdict = (coarse <= self.stable_below) == (fine <= self.stable_below);
+        verdict && (fine - coarse).abs() <= self.lambda_atol.max(self.lambda_rtol * fine.abs())
+    }
 }
 
 /// A record with enough links.
@@ -83,27 +117,45 @@ pub struct Converged {
 
 /// The record of one cube point with links doubled from `model.links` until the verdict
 /// and `lambda_max` stop changing, or `convergence.max_links` is reached.
+///
+/// At each number of links the lumped equilibrium is the one whose top is the continuous
+/// shape's, where the robot holds it ([`with_top`]): pinned there, both mass models
+/// converge in links sooner than at the cube point itself, whose lumped top moves with
+/// the links (`cargo bench --bench convergence`). Where no lumped equilibrium has that
+/// top (links too long for a boundary layer at the fixed end), that number of links does
+/// not count; if the most links have none either, the record is the cube point's own,
+/// unconverged.
 pub fn converged_record(model: &LumpedModel, p: &Point, tol: &Tolerance, convergence: &Convergence) -> Result<Converged> {
+    let q = model.chain.forward(p, tol)?;
     let mut links = model.links;
-    let mut last = record(model, p, tol)?;
-    while 2 * links <= convergence.max_links {
-        let finer = model.with_links(2 * links)?;
-        let next = record(&finer, p, tol)?;
-        let verdict = (last.lambda_max <= convergence.stable_below) == (next.lambda_max <= convergence.stable_below);
-        let change = (next.lambda_max - last.lambda_max).abs();
-        (links, last) = (2 * links, next);
-        if verdict && change <= convergence.lambda_atol.max(convergence.lambda_rtol * next.lambda_max.abs()) {
-            return Ok(Converged { record: last, links, converged: true });
+    let mut last: Option<Record> = None;
+    loop {
+        let m = model.with_links(links)?;
+        let next = match with_top(&m.chain, p, links, m.stiffness, m.masses, q.r, q.h) {
+            Ok(at) => Some(lumped_record(&m, &q, &at)?),
+            Err(Error::NotConverged(_)) => None,
+            Err(e) => return Err(e),
+        };
+        if let (Some(a), Some(b)) = (&last, &next) {
+            if convergence.settled(a.lambda_max, b.lambda_max) {
+                return Ok(Converged { record: *b, links, converged: true });
+            }
         }
+        if 2 * links > convergence.max_links {
+            let record = match next {
+                Some(r) => r,
+                None => lumped_record(&m, &q, p)?,
+            };
+            return Ok(Converged { record, links, converged: false });
+        }
+        (last, links) = (next, 2 * links);
     }
-    Ok(Converged { record: last, links, converged: false })
 }
 
 /// [`converged_record`] of the points `(lbar[i], tbar[i], c[i])`, in parallel.
 pub fn converged_sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64], tol: &Tolerance, convergence: &Convergence) -> Result<Vec<Converged>> {
     crate::error::check_count("max_links", convergence.max_links, model.links, crate::lumped::MAX_LINKS)?;
-    check_open("lambda_rtol", convergence.lambda_rtol, 0.0, f64::INFINITY)?;
-    check_open("lambda_atol", convergence.lambda_atol, 0.0, f64::INFINITY)?;
+    convergence.check(model.links)?;
     model.chain.map_points(lbar, tbar, c, |p| converged_record(model, p, tol, convergence))
 }
 
@@ -134,17 +186,23 @@ mod tests {
         let p = m.chain.point(3.0, 2.0, 0.3).unwrap();
         let bow = converged_record(&m, &p, &tol, &conv).unwrap();
         assert_eq!((bow.links, bow.converged), (20, true));
-        // The same chain at 20 links: its links twice as stiff, each half as long.
+        // The same chain at 20 links (its links twice as stiff, each half as long), its
+        // lumped top where the continuous shape's is.
         let at20 = m.with_links(20).unwrap();
         assert_eq!(at20.stiffness, 2.0 * PAPER_STIFFNESS);
-        assert_eq!(bow.record, record(&at20, &p, &tol).unwrap());
+        let held = with_top(&m.chain, &p, 20, at20.stiffness, at20.masses, bow.record.r, bow.record.h).unwrap();
+        assert_eq!(bow.record.lambda_max, record(&at20, &held, &tol).unwrap().lambda_max);
+        assert!((bow.record.r_discrete - bow.record.r).abs() < 1e-11 && (bow.record.h_discrete - bow.record.h).abs() < 1e-11);
         // A boundary layer that 10 links miss (MODEL.md): the verdict or lambda_max moves on.
         let q = m.chain.point(12.0, 0.42, 0.15).unwrap();
         let layer = converged_record(&m, &q, &tol, &conv).unwrap();
         assert!(layer.links > 20, "{layer:?}");
         let strict = Convergence { max_links: 20, lambda_rtol: 0.0, lambda_atol: 1e-300, ..conv };
         assert!(!converged_record(&m, &q, &tol, &strict).unwrap().converged);
-        assert!(converged_sweep(&m, &[3.0], &[2.0], &[0.3], &tol, &Convergence { max_links: 5, ..conv }).is_err());
+        for (max_links, lambda_rtol) in [(5, 0.05), (30, 0.05), (80, 0.0), (80, f64::NAN)] {
+            let e = converged_sweep(&m, &[3.0], &[2.0], &[0.3], &tol, &Convergence { max_links, lambda_rtol, ..conv }).unwrap_err().to_string();
+            assert!(e.contains(if max_links == 80 { "lambda_rtol" } else { "max_links" }), "{e}");
+        }
     }
 
     #[test]

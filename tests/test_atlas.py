@@ -220,22 +220,21 @@ def test_ctrl_c_stops_a_long_sweep_within_a_second(tmp_path):
     assert waited < 1.0, f"took {waited:.2f} s to stop"
 
 
-def test_a_converged_atlas_chooses_the_links_per_point(chain, tmp_path):
-    model = rotchain.LumpedModel(chain, links=10)
+@pytest.mark.parametrize("mass", ["points", "rods"])
+def test_a_converged_atlas_chooses_the_links_per_point(chain, tmp_path, mass):
+    model = rotchain.LumpedModel(chain, links=10, mass=mass)
     grid = np.array([3.0, 12.0]), np.array([0.42, 2.0]), np.array([0.15, 0.3])
     atlas = rotchain.sweep(model, *grid, converge=True, max_links=80, progress=False)
     assert atlas.links.dtype.kind == "i" and atlas.converged.dtype == bool
     assert set(np.unique(atlas.links)) <= {20, 40, 80} and atlas.links.max() > 20
-    # Each point's record is the sweep's at its own links, and the last doubling agreed.
-    for idx in np.ndindex(atlas.shape):
-        p = atlas.point(idx)
-        n = int(atlas.links[idx])
-        fine, coarse = (model.with_links(k).lambda_max(*p) for k in (n, n // 2))
-        assert atlas.lambda_max[idx] == fine
-        same = (fine <= rotchain.atlas.STABILITY_TOLERANCE) == (coarse <= rotchain.atlas.STABILITY_TOLERANCE)
-        agreed = same and abs(fine - coarse) <= max(1e-3, 0.05 * abs(fine))
-        assert atlas.converged[idx] == agreed and (agreed or n == 80)
-    assert "links doubled per point from 10 up to 80" in atlas.summary() and "converged at" in atlas.summary()
+    assert atlas.metadata["mass"] == mass and atlas.metadata["converge"]["pinned"] == "controls"
+    # Each lumped equilibrium holds its top where the continuous shape's is.
+    assert np.allclose(atlas.r_discrete, atlas.r, rtol=0, atol=1e-10) and np.allclose(atlas.h_discrete, atlas.h, rtol=0, atol=1e-10)
+    # A point left unconverged went to the most links.
+    assert np.all(atlas.converged | (atlas.links == 80))
+    text = atlas.summary()
+    assert "links doubled per point from 10 up to 80" in text and f"link masses as {mass}" in text
+    assert f"not converged at 80 links: {np.count_nonzero(~atlas.converged)} points" in text
     for suffix in (".h5", ".npz"):
         atlas.save(tmp_path / f"a{suffix}")
         back = rotchain.Atlas.load(tmp_path / f"a{suffix}")
@@ -246,3 +245,23 @@ def test_a_converged_atlas_chooses_the_links_per_point(chain, tmp_path):
         rotchain.sweep(model, *grid, converge=True, convergence=10, progress=False)
     with pytest.raises(ValueError, match="lambda_rtol"):
         rotchain.sweep(model, *grid, converge=True, lambda_rtol=0.0, progress=False)
+    with pytest.raises(ValueError, match="lambda_atol"):
+        rotchain.sweep(model, *grid, converge=True, lambda_atol=-1.0, progress=False)
+    with pytest.raises(ValueError, match="power of two"):
+        rotchain.sweep(model, *grid, converge=True, max_links=30, progress=False)
+
+
+def test_an_atlas_with_fields_this_version_does_not_know_is_refused(atlas, tmp_path):
+    import h5py
+
+    path = tmp_path / "a.h5"
+    atlas.save(path)
+    with h5py.File(path, "a") as f:
+        f["growth_by_mode"] = np.zeros(atlas.shape)
+    with pytest.raises(ValueError, match=r"does not know: \['growth_by_mode'\]"):
+        rotchain.Atlas.load(path)
+    with h5py.File(path, "a") as f:
+        del f["growth_by_mode"]
+        f.attrs["format_version"] = 1
+    with pytest.raises(ValueError, match="format version 1 .*reads version 2"):
+        rotchain.Atlas.load(path)

@@ -65,10 +65,13 @@ def test_a_converged_atlas_from_the_command_line(tmp_path, capsys):
     assert atlas.metadata["convergence"] is None and atlas.links.max() <= 40
     assert main(["atlas", "--grid", "2", "2", "2", "--links", "20", "--converge", "--max-links", "10", "--quiet", "-o", str(out)]) == 2
     assert "max_links" in capsys.readouterr().err
-    # The converged preset, on a small grid of its cube.
-    assert main(["atlas", "--preset", "converged", "--grid", "2", "2", "2", "--quiet", "-o", str(out)]) == 0
+    assert main(["atlas", "--grid", "2", "2", "2", "--converge", "--max-links", "60", "--quiet", "-o", str(out)]) == 2
+    assert "power of two" in capsys.readouterr().err
+    # The default preset is converged, with rods, on a small grid of its cube.
+    assert main(["atlas", "--grid", "2", "2", "2", "--quiet", "-o", str(out)]) == 0
     atlas = rotchain.Atlas.load(out)
-    assert atlas.links.min() >= 20 and atlas.links.max() <= 80 and atlas.metadata["converge"]["max_links"] == 80
+    assert atlas.links.min() >= 20 and atlas.links.max() <= 160 and atlas.metadata["converge"]["max_links"] == 160
+    assert atlas.metadata["mass"] == "rods"
 
 
 def test_the_eigensolver_from_the_command_line(tmp_path, capsys):

@@ -57,7 +57,8 @@ def test_equilibrium_is_the_chains(model, chain):
 
 @pytest.mark.parametrize(
     "kwargs, name",
-    [({"links": 1}, "links"), ({"stiffness": -1.0}, "stiffness"), ({"air": rotchain.Air(density=-1.0)}, "density"), ({"air": rotchain.Air(c_n=np.nan)}, "c_n")],
+    [({"links": 1}, "links"), ({"stiffness": -1.0}, "stiffness"), ({"air": rotchain.Air(density=-1.0)}, "density"), ({"air": rotchain.Air(c_n=np.nan)}, "c_n"),
+     ({"mass": "beads"}, "mass")],
 )
 def test_bad_models(chain, kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -85,10 +86,10 @@ def test_linearising_about_the_equilibrium_with_air(chain):
         rotchain.LumpedModel(chain, equilibrium="magic")
 
 
-@pytest.mark.parametrize("links", [10, 40])
-def test_the_structured_eigensolver_agrees_with_the_dense_one(chain, links):
-    dense = rotchain.LumpedModel(chain, links=links, eigensolver="dense")
-    fast = rotchain.LumpedModel(chain, links=links, eigensolver="structured")
+@pytest.mark.parametrize("links, mass", [(10, "points"), (40, "points"), (10, "rods"), (40, "rods")])
+def test_the_structured_eigensolver_agrees_with_the_dense_one(chain, links, mass):
+    dense = rotchain.LumpedModel(chain, links=links, eigensolver="dense", mass=mass)
+    fast = rotchain.LumpedModel(chain, links=links, eigensolver="structured", mass=mass)
     verdicts = set()
     for q in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (12.0, 1.0, 0.5), (25.0, 8.0, 0.8), (9.0, 11.6, 0.49)]:
         a, b = dense.lambda_max(*q), fast.lambda_max(*q)
@@ -103,3 +104,18 @@ def test_the_eigensolver_is_kept_and_checked(chain):
     assert rotchain.LumpedModel(chain, eigensolver="structured").with_links(20).eigensolver == "structured"
     with pytest.raises(ValueError, match="eigensolver = 'qr'"):
         rotchain.LumpedModel(chain, eigensolver="qr")
+
+
+def test_rods_are_an_equilibrium_of_their_own_that_converges_to_the_continuous_shape(chain):
+    rods = rotchain.LumpedModel(chain, links=40, mass="rods")
+    eq = rods.equilibrium(17.0, 0.3, 0.4)
+    assert eq.residual < 1e-9
+    points = rotchain.LumpedModel(chain, links=40).equilibrium(17.0, 0.3, 0.4)
+    assert not np.array_equal(eq.positions, points.positions)  # the rods' centrifugal load differs
+    q = chain.configuration(17.0, 0.3, 0.4)
+    for e in (eq, points):
+        assert abs(e.positions[-1, 2] - q.h) < 1e-3 * q.h
+    assert rods.with_links(80).mass == "rods" and "mass='rods'" in repr(rods)
+    # An unstable S stays unstable as rods, at a nearby rate.
+    a, b = rods.lambda_max(17.0, 0.3, 0.4), rotchain.LumpedModel(chain, links=40).lambda_max(17.0, 0.3, 0.4)
+    assert a > 0.5 and b > 0.5 and abs(a / b - 1) < 0.3

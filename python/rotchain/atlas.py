@@ -149,7 +149,7 @@ class Atlas:
         lines = [
             f"grid {self.shape[0]} x {self.shape[1]} x {self.shape[2]} = {self.lambda_max.size} configurations: "
             f"Lbar {self.Lbar[0]:g}..{self.Lbar[-1]:g}, Tbar {self.Tbar[0]:g}..{self.Tbar[-1]:g}, c {self.c[0]:g}..{self.c[-1]:g}",
-            f"lumped model: {links}, {stiffness}, air {m['air'] if m['air'] else 'none'}, "
+            f"lumped model: {links}, link masses as {m.get('mass', 'points')}, {stiffness}, air {m['air'] if m['air'] else 'none'}, "
             f"linearised about the {m.get('equilibrium', 'drag-free')} equilibrium, lambda_max by the {m.get('eigensolver', 'dense')} eigensolver",
         ]
         if "seconds" in m:
@@ -161,7 +161,9 @@ class Atlas:
             lines.append(f"  crossings {k}: {mode.sum():7d} configurations, {stable[mode].mean():6.1%} stable")
         if self.links is not None:
             counts = ", ".join(f"{n}: {np.mean(self.links == n):.1%}" for n in np.unique(self.links))
-            lines.append(f"links per point ({counts}); converged at {self.converged.mean():.1%} of the grid")
+            unconverged = int(np.count_nonzero(~self.converged))
+            lines.append(f"links per point ({counts}); not converged at {conv['max_links']} links: {unconverged} points "
+                         f"({unconverged / self.converged.size:.2%} of the grid)")
         conv = m.get("convergence")
         if conv:
             lines.append(

@@ -197,9 +197,11 @@ class Chain:
         )
         return [self.configuration(l, t, cc, n_points, rtol, atol) for l, t, cc in pts]
 
-    def lumped(self, Lbar, Tbar, c, links=10, stiffness=PAPER_STIFFNESS) -> LumpedEquilibrium:
-        """The drag-free equilibrium of the ``links``-link lumped model (interior node mass
-        ``mu L / links``, link stiffness ``stiffness`` in N/m) at ``(Lbar, Tbar, c)``.
+    def lumped(self, Lbar, Tbar, c, links=10, stiffness=PAPER_STIFFNESS, mass="points") -> LumpedEquilibrium:
+        """The drag-free equilibrium of the ``links``-link lumped model (link mass
+        ``mu L / links``, link stiffness ``stiffness`` in N/m) at ``(Lbar, Tbar, c)``, its
+        link masses at the nodes (``mass="points"``) or along rigid rods (``"rods"``, see
+        :class:`rotchain.LumpedModel`).
 
         The stiffness is per link: the chain as a whole stretches by about
         ``links * F / stiffness``. For an axial stiffness ``EA`` that does not change
@@ -210,5 +212,5 @@ class Chain:
         ((21, 3), True)
         """
         n = _count("links", links, 2)
-        d = self._core.lumped(float(Lbar), float(Tbar), float(c), n, float(stiffness))
+        d = self._core.lumped(float(Lbar), float(Tbar), float(c), n, float(stiffness), str(mass))
         return LumpedEquilibrium(**d)

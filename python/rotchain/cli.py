@@ -16,23 +16,23 @@ from ._core import ConvergenceError
 from .chain import PAPER_STIFFNESS, Chain
 from .modes import first_modes
 from .simulation import ENGINES, LINK_MODELS
-from .stability import Air, LumpedModel
+from .stability import MASSES, Air, LumpedModel
 from .sweep import sweep
 
 ROBOTS = ("paper", "free")
 
-#: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, convergence sample.
-#: "paper" is the paper's sweep at its 10 links (its Tbar axis starts at 0, outside the
-#: open cube, so the 50 points here are its spacing from 0.42 on). "default" doubles the
-#: links: on 400 random points the median change of lambda_max at a further doubling falls
-#: from 5.4e-2 to 1.1e-2 1/s; where Tbar < 2 a quarter of the verdicts still change (5% at
-#: 40 links), but 20 links on a 40^3 grid is what a 2-core machine sweeps in two minutes.
-#: "converged" is the paper's grid with the links chosen per point (``--converge``), from 10
-#: up to 80.
+#: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, link masses, and
+#: either a convergence sample or links chosen per point. "default" is converged: links
+#: doubled per point from 10 up to 160 until the verdict and lambda_max settle, rod masses,
+#: each lumped top held at the continuous shape's (docs/stability.md has the convergence
+#: study and the cost). "converged" is the same on the paper's 50^3 grid. "paper" is the
+#: paper's sweep at its 10 point-mass links (its Tbar axis starts at 0, outside the open
+#: cube, so the 50 points here are its spacing from 0.42 on), with a check at 20 links.
+_CUBE = {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999)}
 PRESETS = {
-    "paper": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "convergence": 500},
-    "default": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (40, 40, 40), "links": 20, "convergence": 1000},
-    "converged": {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999), "grid": (50, 50, 50), "links": 10, "converge": True},
+    "paper": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "points", "convergence": 500},
+    "default": {**_CUBE, "grid": (30, 30, 30), "links": 10, "mass": "rods", "converge": True},
+    "converged": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "rods", "converge": True},
 }
 
 
@@ -93,6 +93,7 @@ def _atlas(args) -> int:
     grid = args.grid or preset["grid"]
     axes = {name: np.linspace(*(getattr(args, name) or preset[name]), n) for name, n in zip(("Lbar", "Tbar", "c"), grid)}
     links = args.links or preset["links"]
+    mass = args.mass or preset["mass"]
     converge = args.converge or preset.get("converge", False)
     convergence = preset.get("convergence", 0) if args.convergence is None else args.convergence
     if converge:
@@ -110,6 +111,7 @@ def _atlas(args) -> int:
         air=None if args.no_air else Air(),
         equilibrium="with_air" if args.air_equilibrium else "drag-free",
         eigensolver=args.eigensolver,
+        mass=mass,
     )
     client = None
     if args.scheduler:
@@ -346,9 +348,10 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--air-equilibrium", action="store_true", help="linearise about the exact equilibrium with air (Newton) instead of the drag-free one")
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
     a.add_argument("--converge", action="store_true", help="double the links per point from --links until the verdict and lambda_max stop changing")
-    a.add_argument("--max-links", type=int, default=80, help="most links --converge tries")
+    a.add_argument("--max-links", type=int, default=160, help="most links a converged atlas tries: --links times a power of two")
+    a.add_argument("--mass", choices=MASSES, help="link masses: points (the paper's) or rods (default: the preset's)")
     a.add_argument("--eigensolver", choices=("auto", "dense", "structured"), default="auto",
-                   help="lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from 40 links)")
+                   help="lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from 20 links)")
     a.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) whose workers compute the atlas in chunks")
     a.add_argument("--store", metavar="DIR", help="with --scheduler: the chunk files, on a file system every worker shares; a rerun skips the chunks there")
     a.add_argument("--threads", type=int, help="worker threads (default: all cores)")

@@ -35,6 +35,7 @@ def _spec(model: LumpedModel) -> dict:
         "air": None if model.air is None else [model.air.density, model.air.c_f, model.air.c_n],
         "equilibrium": model.equilibrium_kind,
         "eigensolver": model.eigensolver,
+        "mass": model.mass,
     }
 
 
@@ -43,7 +44,8 @@ def _model(spec: dict) -> LumpedModel:
 
     air = None if spec["air"] is None else Air(*spec["air"])
     return LumpedModel(
-        Chain(*spec["chain"]), links=spec["links"], stiffness=spec["stiffness"], air=air, equilibrium=spec["equilibrium"], eigensolver=spec["eigensolver"]
+        Chain(*spec["chain"]), links=spec["links"], stiffness=spec["stiffness"], air=air, equilibrium=spec["equilibrium"], eigensolver=spec["eigensolver"],
+        mass=spec.get("mass", "points"),
     )
 
 

@@ -76,7 +76,8 @@ def model_of(source) -> LumpedModel:
     air = None if m["air"] is None else Air(**m["air"])
     per_point = getattr(source, "links", None)
     model = LumpedModel(
-        chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto")
+        chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto"),
+        mass=m.get("mass", "points"),
     )
     return model if per_point is None else model.with_links(int(np.max(per_point)))
 

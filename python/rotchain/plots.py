@@ -78,7 +78,11 @@ def stable_region(atlas, path, max_points=40000):
     ax.set_xlabel(r"$\bar L = L\omega^2/g$")
     ax.set_ylabel(r"$\bar T = T\omega^2/(\mu g^2)$")
     ax.set_zlabel(r"$c = \rho'(0)$")
-    ax.set_title(f"Stable configurations ({stable.mean():.0%} of the grid, {atlas.metadata['links']} links)")
+    if atlas.converged is not None and not atlas.converged.all():
+        off = np.flatnonzero(~atlas.converged.ravel())
+        ax.scatter(L.ravel()[off], T.ravel()[off], C.ravel()[off], s=8, marker="x", color="k", label=f"not converged ({off.size})", depthshade=False)
+    links = f"{atlas.metadata['links']} links" if atlas.links is None else f"links {atlas.links.min()}-{atlas.links.max()} per point"
+    ax.set_title(f"Stable configurations ({stable.mean():.0%} of the grid, {links})")
     ax.legend(loc="upper left", markerscale=4, fontsize=8)
     return _save(fig, path)
 
@@ -100,10 +104,13 @@ def lambda_slices(atlas, path, Tbar=None):
         mesh = ax.pcolormesh(s["c"], s["Lbar"], s["lambda_max"], cmap="RdBu_r", norm=norm, shading="nearest")
         if s["stable"].any() and not s["stable"].all():
             ax.contour(s["c"], s["Lbar"], s["stable"].astype(float), levels=[0.5], colors="k", linewidths=0.8)
+        if "converged" in s:
+            li, ci = np.nonzero(~s["converged"])
+            ax.scatter(s["c"][ci], s["Lbar"][li], s=6, marker="x", color="k", linewidths=0.6)
         ax.set_title(rf"$\bar T$ = {s['Tbar']:.3g}")
         ax.set_xlabel(r"$c = \rho'(0)$")
     axes[0][0].set_ylabel(r"$\bar L = L\omega^2/g$")
-    fig.colorbar(mesh, ax=axes[0].tolist(), label=r"$\lambda_{\max}$ (1/s); black: stability boundary")
+    fig.colorbar(mesh, ax=axes[0].tolist(), label=r"$\lambda_{\max}$ (1/s); black: stability boundary, x: not converged")
     return _save(fig, path)
 
 

@@ -14,9 +14,13 @@ from .configuration import LumpedEquilibrium
 #: Where the Jacobian may be evaluated.
 EQUILIBRIA = ("drag-free", "with_air")
 
+#: How each link's mass may sit on the nodes: at its two ends (point masses, the paper's
+#: model) or along it as a rigid rod (the consistent mass ``m/6 [[2, 1], [1, 2]]``).
+MASSES = ("points", "rods")
+
 #: How ``lambda_max`` may be computed: all eigenvalues of the dense Jacobian
 #: (``O(N^3)``), shift-invert Arnoldi on its block-tridiagonal structure (``O(N)``), or
-#: ``auto``: dense below 40 links, where it is the faster, structured from 40.
+#: ``auto``: dense below 20 links, where it is the faster, structured from 20.
 EIGENSOLVERS = ("auto", "dense", "structured")
 
 
@@ -42,12 +46,16 @@ class Air:
 
 
 class LumpedModel:
-    """The chain as ``links`` point masses joined by springs, in the frame rotating with it.
+    """The chain as ``links`` links joined at nodes by springs, in the frame rotating with it.
 
-    Interior nodes have mass ``mu L / links``; the fixed end and the top (held by the robot)
-    do not move. The forces are gravity, the springs (``stiffness`` in N/m, per link), the
-    centrifugal and Coriolis forces, and, unless ``air`` is None, the drag and lift of
-    still air on each link.
+    Each link has mass ``m = mu L / links``. With ``mass="points"`` (the paper's model) it
+    sits at the link's two ends, half at each, and the air on a link acts on its upper
+    node; with ``mass="rods"`` the link is a uniform rigid rod (the consistent mass matrix
+    ``m/6 [[2, 1], [1, 2]]`` per link) and the air acts at its middle, half on each end.
+    Rods converge in ``links`` somewhat sooner where the robot holds the top
+    (``docs/stability.md``). The fixed end and the top (held by the robot) do not move. The
+    forces are gravity, the springs (``stiffness`` in N/m, per link), the centrifugal and
+    Coriolis forces, and, unless ``air`` is None, the drag and lift of still air.
 
     The Jacobian is evaluated at the drag-free planar equilibrium, as in the paper
     (``equilibrium="drag-free"``), or at the exact equilibrium with air
@@ -64,7 +72,7 @@ class LumpedModel:
     Arnoldi on its block-tridiagonal structure, at the origin (where every instability
     lives) and at the top of the spectrum (where the least damped stable modes are), which
     costs ``O(N)`` and agrees with the dense values to 1e-6 1/s; ``"auto"`` (the default)
-    is dense below 40 links, where that is the faster, and structured from 40.
+    is dense below 20 links, where that is the faster, and structured from 20.
 
     >>> model = LumpedModel(Chain(), links=10)
     >>> model.jacobian(3.0, 2.0, 0.3).shape
@@ -73,15 +81,27 @@ class LumpedModel:
     True
     >>> model.lambda_max(12.0, 1.0, 0.5) > 0.1           # this S-shape is unstable
     True
+    >>> LumpedModel(Chain(), links=20, mass="rods").lambda_max(12.0, 1.0, 0.5) > 0.1
+    True
     """
 
     def __init__(
-        self, chain: Chain, links=10, stiffness=PAPER_STIFFNESS, air: Air | None = Air(), equilibrium="drag-free", eigensolver="auto"
+        self,
+        chain: Chain,
+        links=10,
+        stiffness=PAPER_STIFFNESS,
+        air: Air | None = Air(),
+        equilibrium="drag-free",
+        eigensolver="auto",
+        mass="points",
     ):
         if equilibrium not in EQUILIBRIA:
             raise ValueError(f"equilibrium = {equilibrium!r} is not one of {EQUILIBRIA}")
         if eigensolver not in EIGENSOLVERS:
             raise ValueError(f"eigensolver = {eigensolver!r} is not one of {EIGENSOLVERS}")
+        if mass not in MASSES:
+            raise ValueError(f"mass = {mass!r} is not one of {MASSES}")
+        self.mass = mass
         self.chain = chain
         self.links = _count("links", links, 2)
         self.stiffness = float(stiffness)
@@ -90,13 +110,13 @@ class LumpedModel:
         self.eigensolver = eigensolver
         core_air = None if air is None else (float(air.density), float(air.c_f), float(air.c_n))
         self._core = _core.LumpedModel(
-            chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air", eigensolver
+            chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air", eigensolver, mass
         )
 
     def __repr__(self) -> str:
         return (
             f"LumpedModel({self.chain!r}, links={self.links}, stiffness={self.stiffness}, air={self.air!r}, "
-            f"equilibrium={self.equilibrium_kind!r}, eigensolver={self.eigensolver!r})"
+            f"equilibrium={self.equilibrium_kind!r}, eigensolver={self.eigensolver!r}, mass={self.mass!r})"
         )
 
     def with_links(self, links: int) -> LumpedModel:
@@ -109,7 +129,7 @@ class LumpedModel:
         4000000.0
         """
         links = _count("links", links, 2)
-        return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver)
+        return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver, self.mass)
 
     def equilibrium(self, Lbar, Tbar, c) -> LumpedEquilibrium:
         """The equilibrium the model is linearised about at ``(Lbar, Tbar, c)``: the
@@ -119,7 +139,7 @@ class LumpedModel:
         and its residual is at their round-off, about 1e-8 of a node's weight)."""
         if self.equilibrium_kind == "with_air":
             return LumpedEquilibrium(**self._core.air_equilibrium(float(Lbar), float(Tbar), float(c)))
-        return self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness)
+        return self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness, mass=self.mass)
 
     def steady_shape(self, Lbar, Tbar, c, r=None, h=None) -> np.ndarray:
         """Node positions ``(links + 1, 3)`` (m) of the chain turning steadily at
@@ -136,7 +156,7 @@ class LumpedModel:
         if (r is None) != (h is None):
             raise ValueError("steady_shape takes both r and h, or neither")
         if r is None:
-            top = self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness).positions[-1]
+            top = self.equilibrium(Lbar, Tbar, c).positions[-1]
             r, h = top[0], top[2]
         return self._core.steady_shapes(np.array([[Lbar, Tbar, c]], dtype=float), np.array([[r, h]], dtype=float))[0]
 

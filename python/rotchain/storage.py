@@ -15,11 +15,14 @@ import zipfile
 
 import numpy as np
 
+from ._core import __version__
 from .atlas import AXES, CONVERGED_VARIABLES, VARIABLES, Atlas, described
 
 FORMAT = "rotchain-atlas"
-#: Bumped when the layout changes incompatibly; files of other versions are refused.
-FORMAT_VERSION = 1
+#: Bumped when the layout or the meaning of a field changes; files of other versions are
+#: refused with the version that reads them. Version 2 records each atlas's link masses and,
+#: for a converged atlas, where its lumped equilibria are pinned.
+FORMAT_VERSION = 2
 HDF5_SUFFIXES = (".h5", ".hdf5", ".nc")
 
 
@@ -104,14 +107,20 @@ def _write_npz(atlas: Atlas, tmp: str, meta: dict) -> None:
         np.savez_compressed(fh, **arrays, __metadata__=np.array(json.dumps(meta)))
 
 
-def _check(meta: dict, path) -> dict:
+def _check(meta: dict, path, names) -> dict:
+    """The atlas metadata of ``path``, whose arrays are ``names``; a ``ValueError`` for
+    another format, version, or arrays this rotchain does not know."""
     if meta.get("format") != FORMAT:
         raise ValueError(f"{str(path)!r} is not a rotchain atlas")
+    written = f"written by rotchain {meta.get('rotchain_version', '(unknown)')}"
     if meta.get("format_version") != FORMAT_VERSION:
         raise ValueError(
-            f"{str(path)!r} is a rotchain atlas of format version {meta.get('format_version')}; "
-            f"this rotchain reads version {FORMAT_VERSION}"
+            f"{str(path)!r} is a rotchain atlas of format version {meta.get('format_version')} ({written}); "
+            f"this rotchain ({__version__}) reads version {FORMAT_VERSION}"
         )
+    unknown = sorted(set(names) - set(AXES) - set(VARIABLES) - set(CONVERGED_VARIABLES) - {"__metadata__"})
+    if unknown:
+        raise ValueError(f"{str(path)!r} ({written}) has fields this rotchain ({__version__}) does not know: {unknown}")
     return {k: v for k, v in meta.items() if k not in ("format", "format_version")}
 
 
@@ -125,14 +134,14 @@ def load(path) -> Atlas:
             import h5py
 
             with h5py.File(path, "r") as f:
-                meta = _check(_unflatten(f.attrs), path)
+                meta = _check(_unflatten(f.attrs), path, list(f.keys()))
                 axes = [f[a][()] for a in AXES]
                 data = {name: f[name][()] for name in (*VARIABLES, *CONVERGED_VARIABLES) if name in VARIABLES or name in f}
         else:
             with np.load(path, allow_pickle=False) as z:
                 if "__metadata__" not in z.files:
                     raise ValueError(f"{str(path)!r} is not a rotchain atlas")
-                meta = _check(json.loads(str(z["__metadata__"])), path)
+                meta = _check(json.loads(str(z["__metadata__"])), path, z.files)
                 axes = [z[a] for a in AXES]
                 data = {name: z[name] for name in (*VARIABLES, *CONVERGED_VARIABLES) if name in VARIABLES or name in z.files}
     except (OSError, KeyError, EOFError, zipfile.BadZipFile) as e:

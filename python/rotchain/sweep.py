@@ -68,6 +68,7 @@ def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, l
         "stiffness": model.stiffness,
         "equilibrium": model.equilibrium_kind,
         "eigensolver": model.eigensolver,
+        "mass": model.mass,
         "rtol": float(rtol),
         "atol": float(atol),
         "stability_tolerance": STABILITY_TOLERANCE,
@@ -76,7 +77,10 @@ def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, l
         "seconds": seconds,
         "threads": threads or os.cpu_count(),
         "convergence": check,
-        "converge": {"max_links": max_links, "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol)} if converge else None,
+        # A converged atlas holds each lumped equilibrium's top where the continuous shape's is.
+        "converge": {"max_links": max_links, "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol), "pinned": "controls"}
+        if converge
+        else None,
     }
 
 
@@ -90,7 +94,7 @@ def sweep(
     convergence=0,
     seed=0,
     converge=False,
-    max_links=80,
+    max_links=160,
     lambda_rtol=0.05,
     lambda_atol=1e-3,
     client=None,
@@ -115,9 +119,11 @@ def sweep(
 
     ``converge=True`` chooses the links per point instead: from ``model.links`` it doubles
     them until a doubling keeps the verdict and changes ``lambda_max`` by at most
-    ``max(lambda_atol, lambda_rtol |lambda_max|)`` (1/s), or ``max_links`` is reached;
-    the atlas then has ``links`` and ``converged`` per point, and its record is the one
-    with the most links computed.
+    ``max(lambda_atol, lambda_rtol |lambda_max|)`` (1/s), or ``max_links`` (``links``
+    times a power of two) is reached; the atlas then has ``links`` and ``converged`` per
+    point, and its record is the one with the most links computed. Each lumped
+    equilibrium then holds its top where the continuous shape's is (``r``, ``h``), as the
+    robot does: pinned there, the verdicts settle in fewer links.
 
     With a ``dask.distributed.Client`` as ``client``, the cluster computes the atlas in
     chunks of ``chunk`` points written to the directory ``store``, and a rerun skips the
@@ -145,6 +151,9 @@ def sweep(
         if convergence:
             raise ValueError(f"convergence = {convergence}: a converged atlas (converge=True) checks every point itself")
         max_links = _count("max_links", max_links, model.links)
+        ratio = max_links // model.links
+        if max_links % model.links or ratio & (ratio - 1):
+            raise ValueError(f"max_links = {max_links} must be links ({model.links}) times a power of two: {model.links}, {2 * model.links}, {4 * model.links}, ...")
         for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
