@@ -94,11 +94,11 @@ def _atlas(args) -> int:
     axes = {name: np.linspace(*(getattr(args, name) or preset[name]), n) for name, n in zip(("Lbar", "Tbar", "c"), grid)}
     links = args.links or preset["links"]
     mass = args.mass or preset["mass"]
-    converge = args.converge or preset.get("converge", False)
-    convergence = preset.get("convergence", 0) if args.convergence is None else args.convergence
-    if converge:
-        # A converged atlas checks every point itself.
-        convergence = 0
+    # Asking for a check at twice the links asks for an atlas of fixed links.
+    converge = args.converge or preset.get("converge", False) and not args.convergence
+    convergence = 0 if converge else preset.get("convergence", 0) if args.convergence is None else args.convergence
+    # By default a converged atlas doubles the links up to 160, or the last doubling below.
+    max_links = args.max_links or links * 2 ** max(0, int(np.log2(160 / links)))
     out = pathlib.Path(args.output)
     if out.suffix.lower() not in (".h5", ".hdf5", ".nc", ".npz"):
         raise ValueError(f"output {args.output!r} must end in .h5, .hdf5, .nc or .npz")
@@ -123,7 +123,7 @@ def _atlas(args) -> int:
         convergence = 0
     try:
         atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
-                      converge=converge, max_links=args.max_links, client=client, store=args.store)
+                      converge=converge, max_links=max_links, client=client, store=args.store)
     finally:
         if client is not None:
             client.close()
@@ -348,7 +348,7 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--air-equilibrium", action="store_true", help="linearise about the exact equilibrium with air (Newton) instead of the drag-free one")
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
     a.add_argument("--converge", action="store_true", help="double the links per point from --links until the verdict and lambda_max stop changing")
-    a.add_argument("--max-links", type=int, default=160, help="most links a converged atlas tries: --links times a power of two")
+    a.add_argument("--max-links", type=int, help="most links a converged atlas tries: --links times a power of two (default: up to 160)")
     a.add_argument("--mass", choices=MASSES, help="link masses: points (the paper's) or rods (default: the preset's)")
     a.add_argument("--eigensolver", choices=("auto", "dense", "structured"), default="auto",
                    help="lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from 20 links)")
