@@ -143,16 +143,25 @@ def test_quasi_static_trajectory_rejects_bad_input(chain):
         rotchain.quasi_static_trajectory(model, robot, [(3.0, -2.0, 0.3), (3.5, 2.2, 0.45)])
 
 
-def test_a_converged_atlas_is_planned_over_with_its_most_links(chain):
-    """Legs between configurations of an atlas whose links were chosen per point are
-    checked with the most links any point needed."""
-    from rotchain.planner import model_of
+def test_a_converged_atlas_is_planned_over_with_the_links_its_points_needed(chain):
+    """The model of an atlas whose links were chosen per point has the most links any
+    point needed; each leg is checked with the links its two ends needed."""
+    from rotchain.continuation import check_edges
+    from rotchain.planner import _check_hops, model_of
 
     grid = np.linspace(10, 20, 3), np.linspace(0.3, 2.0, 3), np.linspace(0.1, 0.5, 3)
-    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=5), *grid, progress=False, converge=True, max_links=20)
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=5, mass="rods"), *grid, progress=False, converge=True, max_links=20)
     assert atlas.links.max() > atlas.metadata["links"] == 5
-    assert model_of(atlas).links == atlas.links.max()
+    assert model_of(atlas).links == atlas.links.max() and model_of(atlas).mass == "rods"
     assert model_of(atlas.metadata).links == 5
+    model = model_of(atlas)
+    b = chain.configuration(11.0, 2.3, 0.55)
+    starts, targets = [(10.0, 2.0, 0.5)] * 2, [(b.r, b.omega, b.h)] * 2
+    grouped = _check_hops(model, [10, 20], starts, targets)
+    for k, n in enumerate((10, 20)):
+        alone = check_edges(model.with_links(n), starts[k:k + 1], targets[k:k + 1])
+        assert grouped["max_lambda"][k] == alone["max_lambda"][0] and grouped["outcome"][k] == alone["outcome"][0]
+    assert grouped["max_lambda"][0] != grouped["max_lambda"][1]
 
 
 def test_a_leg_into_small_c_arrives_despite_the_ill_conditioning(chain):

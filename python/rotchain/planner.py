@@ -258,6 +258,10 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     nodes, neighbours, max_rounds = _count("nodes", nodes, 2), _count("neighbours", neighbours, 1), _count("max_rounds", max_rounds, 1)
     if not (np.isfinite(hold) and hold >= 0):
         raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+    # Over an atlas converged per point, each leg is checked with the links its two ends
+    # needed; the plan's own model (its trajectory, its record) has the most links.
+    per_point = getattr(atlas, "links", None) if model is None else None
+    per_point = None if per_point is None else per_point.ravel()
     model = model_of(atlas) if model is None else model
     runs, budget = _count("runs", runs, 1), _count("budget", budget, 1)
     try:
@@ -375,7 +379,8 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
                 if u != source and v != sink and u[1] == v[1]:
                     d["weight"] = quasi_static.get((u[0], v[0]), graph.edges[u[0], v[0]]["weight"])
             continue
-        out = check_edges(model, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads, give_up_above=max_lambda)
+        links = [model.links if per_point is None else int(max(per_point[u], per_point[v])) for u, v in hops]
+        out = _check_hops(model, links, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads, give_up_above=max_lambda)
         for k, (u, v) in enumerate(hops):
             arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
             lam = float(out["max_lambda"][k])
@@ -524,6 +529,23 @@ def _lambda_along(atlas, cube, a, b, samples=9):
     s = np.linspace(0.0, 1.0, samples)[None, :, None]
     points = cube[a, None, :] + s * (cube[b] - cube[a])[:, None, :]
     return at(points.reshape(-1, 3)).reshape(a.size, samples).max(axis=1)
+
+
+def _check_hops(model, links, starts, targets, **options) -> dict:
+    """:func:`~rotchain.continuation.check_edges` of the legs ``starts -> targets``, leg
+    ``k`` with ``model.with_links(links[k])``: one batch per number of links, the results
+    put back in the legs' order."""
+    links = np.asarray(links)
+    out = None
+    for n in np.unique(links):
+        legs = np.flatnonzero(links == n)
+        part = check_edges(model if n == model.links else model.with_links(int(n)), [starts[k] for k in legs], [targets[k] for k in legs], **options)
+        if out is None:
+            out = {key: [None] * len(starts) for key in part}
+        for key, values in part.items():
+            for j, k in enumerate(legs):
+                out[key][k] = values[j]
+    return {key: np.asarray(v) if key != "outcome" else list(v) for key, v in out.items()}
 
 
 def _path_limits(gains, k, transient):
