@@ -1,10 +1,11 @@
-//! `lambda_max` from the block structure of the Jacobian, in time about linear in `N`
-//! (issue 5), against the dense `O(N^3)` eigenvalues of [`crate::dynamics::eigenvalues`].
+//! `lambda_max` from the block structure of the Jacobian, in time about linear in `N`,
+//! against the dense `O(N^3)` eigenvalues of [`crate::dynamics::eigenvalues`].
 //!
-//! The Jacobian is `J = [[0, I], [K, D]]` with `K` block-tridiagonal and `D`
-//! block-diagonal ([`JacobianBlocks`]). An eigenvalue `lambda` of `J` is a root of the
-//! quadratic pencil `Q(lambda) = lambda^2 I - lambda D - K`, and
-//! `(J - sigma I)^-1 (a, b) = (x, a + sigma x)` with `Q(sigma) x = (D - sigma) a - b`:
+//! The Jacobian is `J = [[0, I], [M^-1 K, M^-1 D]]` with `K`, `D` and the mass matrix
+//! `M` block-tridiagonal ([`JacobianBlocks`]; for point masses `M = I` and `D` is
+//! block-diagonal). An eigenvalue `lambda` of `J` is a root of the quadratic pencil
+//! `Q(lambda) = lambda^2 M - lambda D - K`, and `(J - sigma I)^-1 (a, b) = (x, a + sigma x)`
+//! with `Q(sigma) x = (D - sigma M) a - M b`:
 //! one banded LU of `Q(sigma)` (`3 n` rows, five sub- and superdiagonals, `O(n)`) makes
 //! the shift-invert operator cheap, and Arnoldi's method on it finds the eigenvalues
 //! nearest the shift `sigma` first (Saad, *Numerical Methods for Large Eigenvalue
@@ -48,11 +49,12 @@
 //! statically unstable directions are stable under the air's lift. It serves to lengthen
 //! the origin's Arnoldi run where an unstable eigenvalue may hide.
 //!
-//! Cost: one origin run (24 or 48 steps, in real arithmetic: the shift is real) for an
-//! unstable configuration; for a stable one
-//! also one placing run, one 32-step run at the edge, and usually one or two short climbs.
-//! Each run costs `O(n m^2)` for `m` steps, so a configuration costs `O(n)` against the
-//! dense `O(n^3)`.
+//! Cost: one origin run (24 steps, extended by 12 at a time while an unstable eigenvalue
+//! is not yet certain, in real arithmetic: the shift is real) for an unstable
+//! configuration; for a stable one also one placing run, one 32-step run at the edge, and
+//! usually one or two short climbs (for rods, the same again at the top of the slow
+//! band). Each run costs `O(n m^2)` for `m` steps, so a configuration costs `O(n)` against
+//! the dense `O(n^3)`.
 
 use crate::dynamics::JacobianBlocks;
 use crate::lumped::Masses;
@@ -301,101 +303,139 @@ fn times_damping<T: Scalar>(jac: &JacobianBlocks, v: &[T]) -> Vec<T> {
     out
 }
 
-/// Arnoldi's method with `steps` steps on `(J - sigma I)^-1`, in the state scaled to
-/// `(x, xdot / scale)` so that an eigenvector `(u, lambda u)` near the shift has parts of
-/// comparable size. `None` when `Q(sigma)` is singular (`sigma` is an eigenvalue).
+/// Arnoldi's method with `steps` steps on `(J - sigma I)^-1` ([`Krylov`]). `None` when
+/// `Q(sigma)` is singular (`sigma` is an eigenvalue).
 fn shift_invert<T: Scalar>(jac: &JacobianBlocks, sigma: T, steps: usize, tolerance: f64) -> Result<Option<Disk>> {
-    let Some(lu) = BandLu::new(jac, sigma) else { return Ok(None) };
-    let n = jac.nodes();
-    let dim = 6 * n;
-    // At least two steps: one Ritz value and its residual.
-    let steps = steps.clamp(2, dim);
-    let scale = sigma.modulus().max(1.0);
-    let apply = |v: &[T]| -> Vec<T> {
-        let (a, b) = v.split_at(3 * n);
-        // Q(sigma) x = D a - M (sigma a + b), b in the scaled state.
-        let pushed: Vec<T> = (0..3 * n).map(|k| sigma * a[k] + b[k] * scale).collect();
-        let mut x = times_mass(jac, &pushed);
-        let damped = times_damping(jac, a);
+    let Some(mut krylov) = Krylov::new(jac, sigma, steps) else { return Ok(None) };
+    krylov.extend(steps)?;
+    krylov.disk(tolerance).map(Some)
+}
+
+/// An Arnoldi factorisation of `(J - sigma I)^-1`, in the state scaled to
+/// `(x, xdot / scale)` so that an eigenvector `(u, lambda u)` near the shift has parts of
+/// comparable size; it can be extended by more steps, up to the capacity it was made for.
+struct Krylov<'a, T: Scalar> {
+    jac: &'a JacobianBlocks,
+    lu: BandLu<T>,
+    sigma: T,
+    scale: f64,
+    basis: Mat<T>,
+    h: Vec<Vec<T>>,
+    /// Steps taken.
+    steps: usize,
+    /// Whether the last step found an invariant subspace (its eigenvalues are exact).
+    invariant: bool,
+}
+
+impl<'a, T: Scalar> Krylov<'a, T> {
+    /// A factorisation with room for `capacity` steps (at least two: one Ritz value and
+    /// its residual; at most the state's size); `None` when `Q(sigma)` is singular.
+    fn new(jac: &'a JacobianBlocks, sigma: T, capacity: usize) -> Option<Self> {
+        let lu = BandLu::new(jac, sigma)?;
+        let dim = 6 * jac.nodes();
+        let capacity = capacity.clamp(2, dim);
+        let mut basis = Mat::<T>::zeros(dim, capacity + 1);
+        let v0 = start_vector::<T>(dim);
+        let nv = v0.iter().map(|x| x.modulus().powi(2)).sum::<f64>().sqrt();
+        for (k, x) in v0.iter().enumerate() {
+            basis[(k, 0)] = *x / nv;
+        }
+        let h = vec![vec![T::of(0.0); capacity]; capacity + 1];
+        Some(Krylov { jac, lu, sigma, scale: sigma.modulus().max(1.0), basis, h, steps: 0, invariant: false })
+    }
+
+    /// `(J - sigma I)^-1 v` in the scaled state: `(x, a + sigma x)` with
+    /// `Q(sigma) x = D a - M (sigma a + b)`.
+    fn apply(&self, v: &[T]) -> Vec<T> {
+        let n3 = 3 * self.jac.nodes();
+        let (a, b) = v.split_at(n3);
+        let pushed: Vec<T> = (0..n3).map(|k| self.sigma * a[k] + b[k] * self.scale).collect();
+        let mut x = times_mass(self.jac, &pushed);
+        let damped = times_damping(self.jac, a);
         for (x, d) in x.iter_mut().zip(&damped) {
             *x = *d - *x;
         }
-        lu.solve(&mut x);
-        let y: Vec<T> = (0..3 * n).map(|k| (a[k] + sigma * x[k]) / scale).collect();
+        self.lu.solve(&mut x);
+        let y: Vec<T> = (0..n3).map(|k| (a[k] + self.sigma * x[k]) / self.scale).collect();
         x.extend(y);
         x
-    };
-    let mut basis = Mat::<T>::zeros(dim, steps + 1);
-    let v0 = start_vector::<T>(dim);
-    let nv = v0.iter().map(|x| x.modulus().powi(2)).sum::<f64>().sqrt();
-    for (k, x) in v0.iter().enumerate() {
-        basis[(k, 0)] = *x / nv;
     }
-    let mut h = vec![vec![T::of(0.0); steps]; steps + 1];
-    let mut m = steps;
-    for j in 0..steps {
-        let x = apply(basis.col_as_slice(j));
-        let mut w = Col::<T>::from_fn(dim, |k| x[k]);
-        let before = w.norm_l2();
-        // Classical Gram-Schmidt as matrix-vector products, repeated when it cancelled
-        // much (Daniel, Gragg, Kaufman & Stewart 1976: twice is enough; once is when the
-        // norm kept more than 1/sqrt(2)).
-        let mut after = before;
-        for _ in 0..2 {
-            let v = basis.as_ref().subcols(0, j + 1);
-            let c: Col<T> = v.adjoint() * &w;
-            w -= v * &c;
-            for i in 0..=j {
-                h[i][j] += c[i];
+
+    /// Takes steps until `steps` (or the capacity, or an invariant subspace) are done.
+    fn extend(&mut self, steps: usize) -> Result<()> {
+        let dim = self.basis.nrows();
+        let last = steps.clamp(2, self.basis.ncols() - 1);
+        while self.steps < last && !self.invariant {
+            let j = self.steps;
+            let x = self.apply(self.basis.col_as_slice(j));
+            let mut w = Col::<T>::from_fn(dim, |k| x[k]);
+            let before = w.norm_l2();
+            // Classical Gram-Schmidt as matrix-vector products, repeated when it cancelled
+            // much (Daniel, Gragg, Kaufman & Stewart 1976: twice is enough; once is when
+            // the norm kept more than 1/sqrt(2)).
+            let mut after = before;
+            for _ in 0..2 {
+                let v = self.basis.as_ref().subcols(0, j + 1);
+                let c: Col<T> = v.adjoint() * &w;
+                w -= v * &c;
+                for i in 0..=j {
+                    self.h[i][j] += c[i];
+                }
+                let kept = w.norm_l2();
+                let enough = kept > std::f64::consts::FRAC_1_SQRT_2 * after;
+                after = kept;
+                if enough {
+                    break;
+                }
             }
-            let kept = w.norm_l2();
-            let enough = kept > std::f64::consts::FRAC_1_SQRT_2 * after;
-            after = kept;
-            if enough {
-                break;
+            if !after.is_finite() {
+                return Err(Error::NotConverged(format!("shift-invert Arnoldi at sigma = {}: the basis is not finite", self.sigma)));
+            }
+            self.h[j + 1][j] = T::of(after);
+            self.steps = j + 1;
+            if after <= 1e-14 * before {
+                self.invariant = true;
+            } else {
+                for k in 0..dim {
+                    self.basis[(k, j + 1)] = w[k] / after;
+                }
             }
         }
-        if !after.is_finite() {
-            return Err(Error::NotConverged(format!("shift-invert Arnoldi at sigma = {sigma}: the basis is not finite")));
-        }
-        h[j + 1][j] = T::of(after);
-        // An invariant subspace: its eigenvalues are exact.
-        if after <= 1e-14 * before {
-            m = j + 1;
-            break;
-        }
-        for k in 0..dim {
-            basis[(k, j + 1)] = w[k] / after;
-        }
+        Ok(())
     }
-    let hm = Mat::<T>::from_fn(m, m, |i, j| h[i][j]);
-    let eig = hm.eigen().map_err(|e| Error::NotConverged(format!("Ritz values at sigma = {sigma}: {e:?}")))?;
-    let (u, s) = (eig.U(), eig.S().column_vector());
-    let beta = if m < steps || m == dim { 0.0 } else { h[m][m - 1].modulus() };
-    let sigma = sigma.widen();
-    let mut ritz: Vec<(f64, Ritz, bool)> = (0..m)
-        .filter_map(|k| {
-            let theta = s[k];
-            if theta.norm() == 0.0 {
-                return None;
-            }
-            let y = u.col(k);
-            let ny = (0..m).map(|i| y[i].norm_sqr()).sum::<f64>().sqrt();
-            let residual = beta * y[m - 1].norm() / ny;
-            let lambda = sigma + c64::new(1.0, 0.0) / theta;
-            let error = residual / theta.norm_sqr();
-            Some(((lambda - sigma).norm(), Ritz { lambda, error }, error <= tolerance * (1.0 + lambda.norm())))
-        })
-        .collect();
-    ritz.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // The residual estimate misses the round-off of the solves, about
-    // `eps cond(Q(sigma))` of the operator, which for `|theta|` far below the largest
-    // swamps `lambda = sigma + 1 / theta`: only Ritz values within `REACH` times the
-    // nearest one's distance count.
-    let reach = ritz.first().map_or(0.0, |r| REACH * r.0);
-    let good = ritz.iter().take_while(|r| r.2 && r.0 <= reach).count();
-    let radius = ritz.get(good).map_or(f64::INFINITY, |r| r.0);
-    Ok(Some(Disk { ritz: ritz[..good].iter().map(|r| r.1).collect(), nearest: ritz.first().map(|r| (r.1.lambda, ritz.get(1).map(|q| q.1.lambda))), radius }))
+
+    /// The eigenvalues in the disk about `sigma` where every Ritz value has converged.
+    fn disk(&self, tolerance: f64) -> Result<Disk> {
+        let (m, dim, sigma) = (self.steps, self.basis.nrows(), self.sigma);
+        let hm = Mat::<T>::from_fn(m, m, |i, j| self.h[i][j]);
+        let eig = hm.eigen().map_err(|e| Error::NotConverged(format!("Ritz values at sigma = {sigma}: {e:?}")))?;
+        let (u, s) = (eig.U(), eig.S().column_vector());
+        let beta = if self.invariant || m == dim { 0.0 } else { self.h[m][m - 1].modulus() };
+        let sigma = sigma.widen();
+        let mut ritz: Vec<(f64, Ritz, bool)> = (0..m)
+            .filter_map(|k| {
+                let theta = s[k];
+                if theta.norm() == 0.0 {
+                    return None;
+                }
+                let y = u.col(k);
+                let ny = (0..m).map(|i| y[i].norm_sqr()).sum::<f64>().sqrt();
+                let residual = beta * y[m - 1].norm() / ny;
+                let lambda = sigma + c64::new(1.0, 0.0) / theta;
+                let error = residual / theta.norm_sqr();
+                Some(((lambda - sigma).norm(), Ritz { lambda, error }, error <= tolerance * (1.0 + lambda.norm())))
+            })
+            .collect();
+        ritz.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // The residual estimate misses the round-off of the solves, about
+        // `eps cond(Q(sigma))` of the operator, which for `|theta|` far below the largest
+        // swamps `lambda = sigma + 1 / theta`: only Ritz values within `REACH` times the
+        // nearest one's distance count.
+        let reach = ritz.first().map_or(0.0, |r| REACH * r.0);
+        let good = ritz.iter().take_while(|r| r.2 && r.0 <= reach).count();
+        let radius = ritz.get(good).map_or(f64::INFINITY, |r| r.0);
+        Ok(Disk { ritz: ritz[..good].iter().map(|r| r.1).collect(), nearest: ritz.first().map(|r| (r.1.lambda, ritz.get(1).map(|q| q.1.lambda))), radius })
+    }
 }
 
 /// How [`lambda_max`] searches the spectrum.
@@ -711,22 +751,42 @@ impl<'a> Found<'a> {
     /// A statically unstable configuration (Kelvin-Tait-Chetaev) whose unstable eigenvalue
     /// is not yet certain gets a longer Arnoldi run.
     fn origin(&mut self, index: Option<usize>) -> Result<bool> {
-        let mut steps = self.search.origin_steps;
+        let search = self.search;
+        let most = search.max_origin_steps.min(6 * self.jac.nodes());
+        // One factorisation at the origin, its Arnoldi run extended while it is worth it
+        // (in real arithmetic: the shift is real).
+        let mut krylov = Krylov::<f64>::new(self.jac, 0.0, most);
+        self.shifts += 1;
+        let mut steps = search.origin_steps;
         let mut bound = None;
         loop {
             self.runs.clear();
-            let radius = self.run(c64::new(0.0, 0.0), steps)?.map_or(0.0, |r| r.1);
+            let disk = match krylov.as_mut() {
+                Some(k) => {
+                    k.extend(steps)?;
+                    Some(k.disk(search.tolerance)?).filter(|d| !d.ritz.is_empty())
+                }
+                None => None,
+            };
+            // Where the origin is an eigenvalue, or its disk holds none converged, `run`
+            // moves the shift.
+            let radius = match disk {
+                Some(d) => self.keep(c64::new(0.0, 0.0), &d).map_or(0.0, |r| r.1),
+                None => self.run(c64::new(0.0, 0.0), steps)?.map_or(0.0, |r| r.1),
+            };
             let best = self.best().map_or(f64::NEG_INFINITY, |b| b.re);
             if best > 0.0 && best > bound.get_or_insert_with(|| OutsideBound::new(self.jac)).at(radius) {
                 return Ok(true);
             }
-            // Worth a longer run: an unstable eigenvalue not yet certain to be the largest,
-            // or (once) a statically unstable configuration with none found yet.
-            let worth = best > 0.0 || index != Some(0) && steps < 2 * self.search.origin_steps;
-            if !worth || steps >= self.search.max_origin_steps.min(6 * self.jac.nodes()) {
+            // Worth more steps: an unstable eigenvalue not yet certain to be the largest,
+            // or (up to twice the first run) a statically unstable configuration with none
+            // found yet. The run grows by half its first length at a time, so that it
+            // stops soon after the disk is large enough.
+            let worth = best > 0.0 || index != Some(0) && steps < 2 * search.origin_steps;
+            if !worth || steps >= most {
                 return Ok(false);
             }
-            steps *= 2;
+            steps = (steps + search.origin_steps.div_ceil(2).max(1)).min(most);
         }
     }
 
@@ -921,7 +981,7 @@ mod tests {
 
     #[test]
     fn agrees_with_the_dense_eigenvalues_over_the_cube() {
-        // The closing note's large sample is `cargo bench --bench agreement`; this one is
+        // The large sample is `cargo bench --bench agreement`; this one is
         // small enough for every test run.
         for (links, count, masses) in [(10, 60, Masses::Points), (20, 60, Masses::Points), (40, 30, Masses::Points), (80, 10, Masses::Points), (10, 40, Masses::Rods), (20, 40, Masses::Rods), (40, 30, Masses::Rods), (80, 10, Masses::Rods)] {
             let m = model(links).with_masses(masses);
