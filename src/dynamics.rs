@@ -17,7 +17,7 @@
 
 use crate::chain::Chain;
 use crate::error::{check_open, Error, Result};
-use crate::lumped::{equilibrium, with_top, Equilibrium, Masses};
+use crate::lumped::{across, equilibrium, with_top, Equilibrium, Masses};
 use crate::shape::Point;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
@@ -96,11 +96,6 @@ pub struct LumpedModel {
     pub eigensolver: Eigensolver,
     /// How each link's mass sits on the nodes: point masses (the paper's) or rods.
     pub masses: Masses,
-}
-
-/// The part of `x` across the axis, `(x, y, 0)`.
-fn across(x: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::new(x[0], x[1], 0.0)
 }
 
 /// The derivatives of the air force on a link `l` moving at airspeed `v`.

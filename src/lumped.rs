@@ -1,4 +1,5 @@
-//! The exact equilibrium of the lumped chain (docs/model.md, "Lumped model"), drag-free.
+//! The exact equilibrium of the lumped chain (docs/stability.md, "Two lumped models"),
+//! drag-free.
 //!
 //! `N` links of rest length `l0 = L / N` and stiffness `k`, each of mass `m = mu L / N`,
 //! either lumped at its two ends (point masses, the paper's model) or spread along it as a
@@ -26,7 +27,8 @@ pub enum Masses {
     Points,
     /// A uniform rigid rod: its kinetic energy `m/6 (|v_a|^2 + v_a.v_b + |v_b|^2)` gives the
     /// consistent mass matrix `m/6 [[2, 1], [1, 2]]` per link, block-tridiagonal over the
-    /// nodes. Its growth rates converge in far fewer links than the point masses'.
+    /// nodes. Held at the robot's controls, its verdicts settle in links a little sooner
+    /// than the point masses' (docs/stability.md).
     Rods,
 }
 
@@ -127,7 +129,7 @@ impl Equilibrium {
 }
 
 /// The part of `x` across the axis, `(x, y, 0)`.
-fn across(x: &Vector3<f64>) -> Vector3<f64> {
+pub(crate) fn across(x: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(x[0], x[1], 0.0)
 }
 
@@ -167,7 +169,9 @@ pub fn equilibrium(chain: &Chain, p: &Point, links: usize, stiffness: f64, masse
             break;
         }
         let known = f + weight - across(&(x * diag + positions[i - 1] * off)) * spin;
-        f = next_force(&known, &x, &positions[i - 1], off * spin, l0, stiffness).ok_or_else(|| slack(i + 1))?;
+        f = next_force(&known, &x, &positions[i - 1], off * spin, l0, stiffness).ok_or_else(|| {
+            Error::NotConverged(format!("the rods' equilibrium recursion did not converge at link {} at (Lbar, Tbar, c) = ({}, {}, {})", i + 1, p.lbar, p.tbar, p.c))
+        })?;
     }
     Ok(Equilibrium { positions, forces, mass, rest_length: l0, stiffness, omega, masses })
 }
@@ -179,14 +183,16 @@ fn link_vector(f: &Vector3<f64>, l0: f64, k: f64) -> Vector3<f64> {
 
 /// The tension `F` of the link above node `x` (the one below starts at `below`) that solves
 /// `F = known - coupling (x + link(F))` across the axis: Newton's method from the straight
-/// continuation of the link below, exact at once where `coupling` is zero. `None` where it
-/// does not converge or the link goes slack.
+/// continuation of the link below, exact at once where `coupling` is zero. It stops at
+/// round-off: a step of a few ulps, or one that no longer halves once below `1e-12 |F|`.
+/// `None` where it does not converge or the link goes slack.
 fn next_force(known: &Vector3<f64>, x: &Vector3<f64>, below: &Vector3<f64>, coupling: f64, l0: f64, k: f64) -> Option<Vector3<f64>> {
     if coupling == 0.0 {
         return Some(*known);
     }
     let across_axis = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0));
     let mut f = known - across(&(x * 2.0 - below)) * coupling;
+    let mut last = f64::INFINITY;
     for _ in 0..50 {
         let size = f.norm();
         if !(size > 0.0 && size.is_finite()) {
@@ -199,9 +205,11 @@ fn next_force(known: &Vector3<f64>, x: &Vector3<f64>, below: &Vector3<f64>, coup
         let dg = Matrix3::identity() + across_axis * stretch * coupling;
         let step = dg.lu().solve(&g)?;
         f -= step;
-        if step.norm() <= 4.0 * f64::EPSILON * size {
+        let moved = step.norm();
+        if moved <= 4.0 * f64::EPSILON * size || moved <= 1e-12 * size && moved > 0.5 * last {
             return Some(f);
         }
+        last = moved;
     }
     None
 }
