@@ -70,7 +70,7 @@ def test_a_converged_atlas_from_the_command_line(tmp_path, capsys):
     # The default preset is converged, with rods, on a small grid of its cube.
     assert main(["atlas", "--grid", "2", "2", "2", "--quiet", "-o", str(out)]) == 0
     atlas = rotchain.Atlas.load(out)
-    assert atlas.links.min() >= 20 and atlas.links.max() <= 160 and atlas.metadata["converge"]["max_links"] == 160
+    assert atlas.links.min() >= 20 and atlas.links.max() <= 640 and atlas.metadata["converge"]["max_links"] == 640
     assert atlas.metadata["mass"] == "rods"
 
 

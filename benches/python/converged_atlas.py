@@ -1,11 +1,11 @@
 """The price of a converged atlas: the paper's 10-link point-mass sweep of a grid against
-the converged sweep of the same grid (links doubled per point from 10 up to 160), with point
+the converged sweep of the same grid (links doubled per point from 10 up to 640), with point
 masses and with rods, all in one run on the same threads.
 
     python benches/python/converged_atlas.py [--grid 50] [--threads 2]
 
 Prints each sweep's time, its ratio to the 10-link sweep, the share of points left
-unconverged at 160 links, and how many points settled at each number of links.
+unconverged at 640 links, and how many points settled at each number of links.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def main() -> None:
     print(f"grid {args.grid}^3: 10-link point-mass sweep {base:.1f} s")
     for mass in ("points", "rods"):
         t = time.perf_counter()
-        atlas = sweep(LumpedModel(Chain(), links=10, mass=mass), *axes, threads=args.threads, progress=False, converge=True, max_links=160)
+        atlas = sweep(LumpedModel(Chain(), links=10, mass=mass), *axes, threads=args.threads, progress=False, converge=True)
         seconds = time.perf_counter() - t
         links, counts = np.unique(atlas.links, return_counts=True)
         settled = ", ".join(f"{n}: {k / atlas.links.size:.1%}" for n, k in zip(links, counts))

@@ -94,7 +94,7 @@ def sweep(
     convergence=0,
     seed=0,
     converge=False,
-    max_links=160,
+    max_links=640,
     lambda_rtol=0.05,
     lambda_atol=1e-3,
     client=None,
