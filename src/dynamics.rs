@@ -360,22 +360,32 @@ impl LumpedModel {
     /// them at their own airspeed; a rod's air, at the airspeed of its middle, is shared
     /// by its ends.
     fn air_loads(&self, omega: f64, state: &State) -> Vec<Vector3<f64>> {
-        let (x, v) = (&state.positions, &state.velocities);
+        let x = &state.positions;
         let mut loads = vec![Vector3::zeros(); x.len()];
         let Some(air) = &self.air else { return loads };
         let w = cross_z(omega);
         for j in 1..x.len() {
-            let l = x[j] - x[j - 1];
+            let force = air_drag(air, self.chain.diameter, &(x[j] - x[j - 1]), &self.airspeed(w, state, j));
             match self.masses {
-                Masses::Points => loads[j] += air_drag(air, self.chain.diameter, &l, &(v[j] + w * x[j])),
+                Masses::Points => loads[j] += force,
                 Masses::Rods => {
-                    let half = air_drag(air, self.chain.diameter, &l, &((v[j] + v[j - 1] + w * (x[j] + x[j - 1])) * 0.5)) * 0.5;
+                    let half = force * 0.5;
                     loads[j] += half;
                     loads[j - 1] += half;
                 }
             }
         }
         loads
+    }
+
+    /// The airspeed of link `j` in still air: that of its upper node for point masses, of
+    /// its middle for rods; `w` is `omega z x`.
+    fn airspeed(&self, w: Matrix3<f64>, state: &State, j: usize) -> Vector3<f64> {
+        let (x, v) = (&state.positions, &state.velocities);
+        match self.masses {
+            Masses::Points => v[j] + w * x[j],
+            Masses::Rods => (v[j] + v[j - 1] + w * (x[j] + x[j - 1])) * 0.5,
+        }
     }
 
     /// The Jacobian of the first-order dynamics `d(xdot, xddot)/d(x, xdot)` at `state`,
@@ -445,19 +455,17 @@ impl LumpedModel {
     /// `xdot_i`; on a rod's ends, on both ends' positions and velocities.
     fn add_air(&self, jac: &mut JacobianBlocks, omega: f64, state: &State) {
         let Some(air) = &self.air else { return };
-        let (x, v) = (&state.positions, &state.velocities);
+        let x = &state.positions;
         let w = cross_z(omega);
         for j in 1..=self.links {
-            let l = x[j] - x[j - 1];
+            let a = air_force(air, self.chain.diameter, &(x[j] - x[j - 1]), &self.airspeed(w, state, j));
             match self.masses {
                 Masses::Points => {
-                    let a = air_force(air, self.chain.diameter, &l, &(v[j] + w * x[j]));
                     self.add_block(jac, j, j, false, &(a.d_dl + a.d_dv * w));
                     self.add_block(jac, j, j - 1, false, &(-a.d_dl));
                     self.add_block(jac, j, j, true, &a.d_dv);
                 }
                 Masses::Rods => {
-                    let a = air_force(air, self.chain.diameter, &l, &((v[j] + v[j - 1] + w * (x[j] + x[j - 1])) * 0.5));
                     let (upper, lower) = ((a.d_dl + a.d_dv * w * 0.5) * 0.5, (-a.d_dl + a.d_dv * w * 0.5) * 0.5);
                     let rate = a.d_dv * 0.25;
                     for node in [j - 1, j] {

@@ -560,8 +560,8 @@ fn mass_range(masses: Masses) -> (f64, f64) {
     (d - 2.0 * o, d + 2.0 * o)
 }
 
-/// The infinity norm of row `a` of node `i` of the block-tridiagonal matrix whose blocks
-/// `f(diag, below, above)` gives, summed over the three blocks of the row.
+/// The absolute sum of row `a` of node `i` of the block-tridiagonal matrix whose block at
+/// node row `i`, column `j` is `block(i, j)`, over the three blocks of the row.
 fn row_sum(n: usize, i: usize, a: usize, block: impl Fn(usize, usize) -> Matrix3<f64>) -> f64 {
     let row = |m: Matrix3<f64>| (0..3).map(|c| m[(a, c)].abs()).sum::<f64>();
     let mut s = row(block(i, i));
@@ -655,14 +655,12 @@ pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
         // The upper edge of the spectrum: the fast modes of the stiff links.
         let top = spectral_bound(jac);
         found.place(top, search.edge_steps)?;
-        let (_, edge) = found.climb(found.best().unwrap_or_default(), top)?;
-        confirmed = edge;
+        confirmed = found.climb(found.best().unwrap_or_default(), top)?;
         if jac.masses == Masses::Rods {
             // A rod's air acts at its middle, which the shortest transverse waves hardly
             // move: the top of the slow band may be the least damped mode too.
             if let Some(b) = found.place(transverse_edge(jac), search.axis_steps)? {
-                let (_, slow) = found.climb(b, top)?;
-                confirmed &= slow;
+                confirmed &= found.climb(b, top)?;
             }
         }
     }
@@ -816,13 +814,13 @@ impl<'a> Found<'a> {
 
     /// Climbs along the axis from `b` until it is [`Found::settled`]: shifts near it, off
     /// it by half the gap to its nearest known neighbour (on it, its `theta` would dwarf
-    /// theirs and round-off hide them), and moves to the best there. Returns where it
-    /// stopped and whether it settled; `top` bounds the spectrum.
-    fn climb(&mut self, mut b: c64, top: f64) -> Result<(c64, bool)> {
+    /// theirs and round-off hide them), and moves to the best there. Returns whether it
+    /// settled; `top` bounds the spectrum.
+    fn climb(&mut self, mut b: c64, top: f64) -> Result<bool> {
         let mut steps = self.search.axis_steps;
         for _ in 0..2 * self.jac.nodes() {
             if self.settled(b) {
-                return Ok((b, true));
+                return Ok(true);
             }
             let gap = self.runs.iter().flat_map(|r| r.1.iter()).map(|z| (z - b).norm()).filter(|&d| d > 1e-6 * (1.0 + b.norm())).fold(top / self.jac.nodes() as f64, f64::min);
             let Some((i, _)) = self.run(c64::new(0.5 * gap, b.im), steps)? else { break };
@@ -836,7 +834,7 @@ impl<'a> Found<'a> {
                 steps *= 2;
             }
         }
-        Ok((b, false))
+        Ok(false)
     }
 
     /// `eigenvalue` refined with a shift close by. Found far from its shift, an eigenvalue
