@@ -13,17 +13,7 @@ use rotchain::spectrum::{self, Search};
 use rotchain::Chain;
 use std::time::Instant;
 
-/// Uniform points of the paper's cube `Lbar` 1-40, `Tbar` 0-21, `c` 0.01-0.999, from a
-/// fixed sequence.
-fn points(count: usize, mut state: u64) -> Vec<[f64; 3]> {
-    let mut u = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (0..count).map(|_| [1.0 + 39.0 * u(), 21.0 * u(), 0.01 + 0.989 * u()]).collect()
-}
+mod sample;
 
 fn main() {
     let count = std::env::var("ROTCHAIN_AGREEMENT_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
@@ -35,7 +25,7 @@ fn main() {
     let links_list: Vec<usize> = std::env::var("ROTCHAIN_AGREEMENT_LINKS").ok().map_or(vec![10, 20, 40, 80], |s| s.split(',').filter_map(|x| x.trim().parse().ok()).collect());
     for (masses, links) in [Masses::Points, Masses::Rods].into_iter().flat_map(|m| links_list.iter().map(move |&n| (m, n))) {
         let model = LumpedModel::new(chain, links, PAPER_STIFFNESS, Some(Air::default())).unwrap().with_masses(masses);
-        let rows: Vec<([f64; 3], f64, spectrum::Rightmost, [f64; 2])> = points(count, 0x5EED + links as u64)
+        let rows: Vec<([f64; 3], f64, spectrum::Rightmost, [f64; 2])> = sample::cube_points(count, 0x5EED + links as u64, 0.0)
             .into_par_iter()
             .filter_map(|q| {
                 let p = chain.point(q[0], q[1], q[2]).ok()?;

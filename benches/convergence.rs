@@ -15,15 +15,7 @@ use rotchain::{Chain, Point, Tolerance};
 const LINKS: [usize; 5] = [10, 20, 40, 80, 160];
 const STABLE_BELOW: f64 = 1e-6;
 
-fn points(count: usize, mut state: u64) -> Vec<[f64; 3]> {
-    let mut u = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (0..count).map(|_| [1.0 + 39.0 * u(), 0.42 + 20.58 * u(), 0.01 + 0.989 * u()]).collect()
-}
+mod sample;
 
 /// `lambda_max` at every N, or `None` where a model has no equilibrium there.
 fn ladder(chain: Chain, masses: Masses, by_controls: bool, q: [f64; 3]) -> Option<Vec<f64>> {
@@ -48,13 +40,13 @@ fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
 fn main() {
     let count = std::env::var("ROTCHAIN_CONVERGENCE_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(300);
     let chain = Chain::default();
-    let sample = points(count, 0x5EED);
+    let points = sample::cube_points(count, 0x5EED, 0.42);
     let chosen = [[35.0, 2.78, 0.693], [31.33, 10.4, 0.436], [31.33, 5.37, 0.693], [16.67, 0.386, 0.95], [17.0, 0.5, 0.4], [5.0, 1.0, 0.3]];
     for by_controls in [false, true] {
         println!("\npinned by its {}", if by_controls { "controls (r, h)" } else { "cube point (Lbar, Tbar, c)" });
         println!("{:>7} {:>9} {:>6} {:>10} {:>12} {:>12}", "model", "doubling", "points", "verdicts", "median |d|", "p90 |d|");
         for masses in [Masses::Points, Masses::Rods] {
-            let rows: Vec<Vec<f64>> = sample.par_iter().filter_map(|&q| ladder(chain, masses, by_controls, q)).collect();
+            let rows: Vec<Vec<f64>> = points.par_iter().filter_map(|&q| ladder(chain, masses, by_controls, q)).collect();
             for k in 0..LINKS.len() - 1 {
                 let changed = rows.iter().filter(|r| (r[k] <= STABLE_BELOW) != (r[k + 1] <= STABLE_BELOW)).count();
                 let d: Vec<f64> = rows.iter().map(|r| (r[k + 1] - r[k]).abs()).collect();

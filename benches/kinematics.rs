@@ -1,8 +1,9 @@
 //! Per-configuration cost of the forward map (with and without sensitivities) and of the
-//! lumped equilibrium. Run with `cargo bench --bench kinematics`.
+//! lumped equilibrium, point masses (explicit) and rods (a Newton solve per link). Run with
+//! `cargo bench --bench kinematics`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rotchain::lumped::{equilibrium, PAPER_STIFFNESS};
+use rotchain::lumped::{equilibrium, Masses, PAPER_STIFFNESS};
 use rotchain::shape::{forward, sensitivity, FixedEnd};
 use rotchain::{Chain, Tolerance};
 use std::hint::black_box;
@@ -29,10 +30,12 @@ fn bench_lumped(cr: &mut Criterion) {
     let chain = Chain::default();
     let p = chain.point(17.0, 0.3, 0.4).unwrap();
     let mut g = cr.benchmark_group("lumped_equilibrium");
-    for n in [10usize, 80, 400] {
-        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, &n| {
-            b.iter(|| equilibrium(&chain, black_box(&p), n, PAPER_STIFFNESS))
-        });
+    for masses in [Masses::Points, Masses::Rods] {
+        for n in [10usize, 80, 400] {
+            g.bench_with_input(BenchmarkId::new(format!("{masses:?}").to_lowercase(), n), &n, |b, &n| {
+                b.iter(|| equilibrium(&chain, black_box(&p), n, PAPER_STIFFNESS, masses))
+            });
+        }
     }
     g.finish();
 }
