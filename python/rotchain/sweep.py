@@ -151,9 +151,6 @@ def sweep(
         if convergence:
             raise ValueError(f"convergence = {convergence}: a converged atlas (converge=True) checks every point itself")
         max_links = _count("max_links", max_links, model.links)
-        ratio = max_links // model.links
-        if max_links % model.links or ratio & (ratio - 1):
-            raise ValueError(f"max_links = {max_links} must be links ({model.links}) times a power of two: {model.links}, {2 * model.links}, {4 * model.links}, ...")
         for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
