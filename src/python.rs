@@ -100,7 +100,7 @@ fn masses_of(name: &str) -> PyResult<Masses> {
     match name {
         "points" => Ok(Masses::Points),
         "rods" => Ok(Masses::Rods),
-        other => Err(PyValueError::new_err(format!("mass = {other:?} is not one of 'points', 'rods'"))),
+        other => Err(PyValueError::new_err(format!("mass = '{other}' is not one of 'points', 'rods'"))),
     }
 }
 

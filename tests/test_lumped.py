@@ -6,9 +6,10 @@ import pytest
 import rotchain
 
 
+@pytest.mark.parametrize("mass", ["points", "rods"])
 @pytest.mark.parametrize("links", [2, 10, 40, 400])
-def test_force_balance_is_exact(chain, links):
-    eq = chain.lumped(17.0, 0.3, 0.4, links=links)
+def test_force_balance_is_exact(chain, links, mass):
+    eq = chain.lumped(17.0, 0.3, 0.4, links=links, mass=mass)
     assert eq.positions.shape == (links + 1, 3) and eq.tensions.shape == (links,)
     assert np.all(eq.positions[0] == 0) and np.all(eq.positions[:, 1] == 0)
     assert eq.residual < 1e-9
@@ -25,3 +26,8 @@ def test_top_converges_at_second_order(chain):
         err = [np.hypot(eq.r - q.r, eq.h - q.h) for eq in (chain.lumped(Lbar, Tbar, c, links=n, stiffness=1e14) for n in (20, 40, 80))]
         ratios += [err[0] / err[1], err[1] / err[2]]
     assert np.all((np.array(ratios) > 3.6) & (np.array(ratios) < 4.4)), ratios
+
+
+def test_an_unknown_mass_model_is_refused(chain):
+    with pytest.raises(ValueError, match="mass = 'beads' is not one of 'points', 'rods'"):
+        chain.lumped(17.0, 0.3, 0.4, mass="beads")
