@@ -79,6 +79,12 @@ pub enum Eigensolver {
 /// From how many links [`Eigensolver::Auto`] uses the structured eigensolver.
 pub const STRUCTURED_FROM_LINKS: usize = 20;
 
+/// Below how many links [`Eigensolver::Auto`] leaves configurations the origin's run does
+/// not settle to the dense eigenvalues (see [`LumpedModel::lambda_max`]). Over stable rod
+/// configurations at 20 links the dense eigenvalues take 2.3 ms and the structured search
+/// 3.8 ms; at 40 links, 16 ms against 6 ms (`cargo bench --bench convergence`).
+pub const DENSE_EDGE_BELOW: usize = 24;
+
 /// The lumped model of a chain: `links` springs of stiffness `stiffness`, in `air`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LumpedModel {
@@ -304,13 +310,25 @@ impl LumpedModel {
         }
     }
 
-    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver.
+    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver. Below
+    /// [`DENSE_EDGE_BELOW`] links [`Eigensolver::Auto`] tries the structured run at the
+    /// origin first where the configuration is statically unstable (as most unstable ones
+    /// are; that run then settles them), and leaves the rest to the dense eigenvalues,
+    /// faster there than the structured search of the spectrum's upper edge.
     pub fn lambda_max(&self, jac: &JacobianBlocks) -> Result<f64> {
-        if self.structured() {
-            Ok(crate::spectrum::lambda_max(jac, &crate::spectrum::Search::default())?.lambda_max)
-        } else {
-            lambda_max(&jac.dense())
+        let search = crate::spectrum::Search::default();
+        if !self.structured() {
+            return lambda_max(&jac.dense());
         }
+        if self.eigensolver == Eigensolver::Auto && self.links < DENSE_EDGE_BELOW {
+            if crate::spectrum::static_index(jac) != Some(0) {
+                if let Some(r) = crate::spectrum::certified_unstable(jac, &search)? {
+                    return Ok(r.lambda_max);
+                }
+            }
+            return lambda_max(&jac.dense());
+        }
+        Ok(crate::spectrum::lambda_max(jac, &search)?.lambda_max)
     }
 
     /// `lambda_max` at a cube point, by the model's eigensolver.
@@ -650,6 +668,23 @@ mod tests {
 
     fn model(links: usize, air: Option<Air>) -> LumpedModel {
         LumpedModel::new(Chain::default(), links, crate::lumped::PAPER_STIFFNESS, air).unwrap()
+    }
+
+    #[test]
+    fn auto_agrees_with_the_dense_eigenvalues_where_it_mixes_the_solvers() {
+        for masses in [Masses::Points, Masses::Rods] {
+            let auto = model(20, Some(Air::default())).with_masses(masses);
+            assert!(auto.links < DENSE_EDGE_BELOW && auto.structured());
+            let mut verdicts = [0; 2];
+            for (l, t, c) in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (31.33, 5.37, 0.693), (12.0, 0.42, 0.15), (35.0, 2.78, 0.693), (5.0, 1.0, 0.3)] {
+                let p = auto.chain.point(l, t, c).unwrap();
+                let jac = auto.blocks_from(&auto.equilibrium(&p).unwrap(), &p).unwrap();
+                let (fast, dense) = (auto.lambda_max(&jac).unwrap(), lambda_max(&jac.dense()).unwrap());
+                assert!((fast - dense).abs() < 1e-6 * (1.0 + dense.abs()), "{masses:?} ({l}, {t}, {c}): {fast} against {dense}");
+                verdicts[usize::from(dense > 1e-6)] += 1;
+            }
+            assert!(verdicts[0] > 0 && verdicts[1] > 0, "{verdicts:?}");
+        }
     }
 
     /// A state away from equilibrium: nodes pushed out of plane, moving.

@@ -606,7 +606,7 @@ impl PyLumpedModel {
 
     /// [`PyLumpedModel::sweep`] with links doubled per point until the record converges;
     /// also `links` and `converged` per point.
-    #[pyo3(signature = (lbar, tbar, c, rtol, atol, max_links, lambda_rtol, lambda_atol, stable_below, threads=None))]
+    #[pyo3(signature = (lbar, tbar, c, rtol, atol, min_links, max_links, lambda_rtol, lambda_atol, stable_below, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn converged_sweep<'py>(
         &self,
@@ -616,6 +616,7 @@ impl PyLumpedModel {
         c: PyReadonlyArray1<'py, f64>,
         rtol: f64,
         atol: f64,
+        min_links: usize,
         max_links: usize,
         lambda_rtol: f64,
         lambda_atol: f64,
@@ -623,7 +624,7 @@ impl PyLumpedModel {
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let model = self.inner;
-        let convergence = Convergence { max_links, lambda_rtol, lambda_atol, stable_below };
+        let convergence = Convergence { min_links, max_links, lambda_rtol, lambda_atol, stable_below };
         let out: Vec<Converged> = over_points(py, [&lbar, &tbar, &c], rtol, atol, threads, |l, t, cc, tol| converged_sweep(&model, l, t, cc, tol, &convergence))?;
         let d = PyDict::new(py);
         record_columns(&d, &out, |q| &q.record)?;

@@ -650,24 +650,24 @@ fn spectral_bound(jac: &JacobianBlocks) -> f64 {
 pub fn lambda_max(jac: &JacobianBlocks, search: &Search) -> Result<Rightmost> {
     let mut found = Found::new(jac, search);
     let index = static_index(jac);
-    let mut confirmed = found.origin(index)?;
-    if !confirmed {
-        // The upper edge of the spectrum: the fast modes of the stiff links.
-        let top = spectral_bound(jac);
-        found.place(top, search.edge_steps)?;
-        confirmed = found.climb(found.best().unwrap_or_default(), top)?;
-        if jac.masses == Masses::Rods {
-            // A rod's air acts at its middle, which the shortest transverse waves hardly
-            // move: the top of the slow band may be the least damped mode too.
-            if let Some(b) = found.place(transverse_edge(jac), search.axis_steps)? {
-                confirmed &= found.climb(b, top)?;
-            }
-        }
-    }
-    let best = found.best().ok_or_else(|| Error::NotConverged("shift-invert Arnoldi found no eigenvalue".into()))?;
-    let eigenvalue = found.refine(best)?;
-    Ok(Rightmost { lambda_max: eigenvalue.re, eigenvalue, shifts: found.shifts, confirmed, static_index: index, slowest: found.slowest })
+    let confirmed = found.origin(index)? || found.edges()?;
+    found.rightmost(confirmed, index)
 }
+
+/// `lambda_max` of an unstable configuration whose largest eigenvalue the run at the
+/// origin certifies ([`lambda_max`]'s first step), or `None`: the configuration is then
+/// stable or its largest eigenvalue lies beyond the origin's disk. Only that run's cost,
+/// where the rest of [`lambda_max`] searches the upper edge of the spectrum.
+pub fn certified_unstable(jac: &JacobianBlocks, search: &Search) -> Result<Option<Rightmost>> {
+    let mut found = Found::new(jac, search);
+    let index = static_index(jac);
+    if found.origin(index)? {
+        found.rightmost(true, index).map(Some)
+    } else {
+        Ok(None)
+    }
+}
+
 
 /// Where the slow (transverse) band of the spectrum ends: `|lambda|` of the shortest
 /// transverse wave, `sqrt(2 kappa / mu_min)`, with `kappa` the largest transverse stiffness
@@ -703,6 +703,29 @@ impl<'a> Found<'a> {
 
     fn best(&self) -> Option<c64> {
         self.runs.iter().flat_map(|r| r.1.iter().copied()).max_by(|a, b| a.re.total_cmp(&b.re))
+    }
+
+    /// The upper edge of the spectrum, the fast modes of the stiff links, and for rods the
+    /// top of the slow band; returns whether every climb settled.
+    fn edges(&mut self) -> Result<bool> {
+        let top = spectral_bound(self.jac);
+        self.place(top, self.search.edge_steps)?;
+        let mut confirmed = self.climb(self.best().unwrap_or_default(), top)?;
+        if self.jac.masses == Masses::Rods {
+            // A rod's air acts at its middle, which the shortest transverse waves hardly
+            // move: the top of the slow band may be the least damped mode too.
+            if let Some(b) = self.place(transverse_edge(self.jac), self.search.axis_steps)? {
+                confirmed &= self.climb(b, top)?;
+            }
+        }
+        Ok(confirmed)
+    }
+
+    /// The best eigenvalue found, refined.
+    fn rightmost(&mut self, confirmed: bool, static_index: Option<usize>) -> Result<Rightmost> {
+        let best = self.best().ok_or_else(|| Error::NotConverged("shift-invert Arnoldi found no eigenvalue".into()))?;
+        let eigenvalue = self.refine(best)?;
+        Ok(Rightmost { lambda_max: eigenvalue.re, eigenvalue, shifts: self.shifts, confirmed, static_index, slowest: self.slowest })
     }
 
     /// The eigenvalues in the disk of a shift at `sigma`, kept; returns their run's index

@@ -68,7 +68,10 @@ pub fn sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64], tol: &T
 /// When a record counts as converged in the number of links.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Convergence {
-    /// The most links to try: the model's links times a power of two.
+    /// The fewest links to try: the model's links times a power of two (which may be
+    /// negative, as in 5 for a model of 10 links).
+    pub min_links: usize,
+    /// The most links to try: `min_links` times a power of two.
     pub max_links: usize,
     /// `lambda_max` has converged when it changes by at most
     /// `max(lambda_atol, lambda_rtol |lambda_max|)` on doubling the links.
@@ -79,19 +82,29 @@ pub struct Convergence {
     pub stable_below: f64,
 }
 
+/// Whether `n` is `base` times a power of two, `2^k` for any integer `k`.
+fn doubling_of(n: usize, base: usize) -> bool {
+    let (lo, hi) = (n.min(base), n.max(base));
+    lo > 0 && hi % lo == 0 && (hi / lo).is_power_of_two()
+}
+
 impl Convergence {
-    /// Checks the tolerances, and that `max_links` is `links` doubled zero or more times.
+    /// Checks the tolerances, that `min_links` is `links` halved or doubled zero or more
+    /// times, and `max_links` is `min_links` doubled zero or more times.
     pub fn check(&self, links: usize) -> Result<()> {
         check_open("lambda_rtol", self.lambda_rtol, 0.0, f64::INFINITY)?;
         check_open("lambda_atol", self.lambda_atol, 0.0, f64::INFINITY)?;
         check_open("stable_below", self.stable_below, f64::NEG_INFINITY, f64::INFINITY)?;
-        let ratio = self.max_links / links.max(1);
-        if self.max_links < links || self.max_links % links.max(1) != 0 || !ratio.is_power_of_two() {
+        if !doubling_of(self.min_links, links) {
             return Err(Error::InvalidParameter {
-                name: "max_links",
-                value: self.max_links as f64,
-                allowed: format!("{links} times a power of two ({links}, {}, {}, ...)", 2 * links, 4 * links),
+                name: "min_links",
+                value: self.min_links as f64,
+                allowed: format!("{links} halved or doubled ({}, {links}, {}, ...)", links / 2, 2 * links),
             });
+        }
+        let m = self.min_links;
+        if self.max_links < m || !doubling_of(self.max_links, m) {
+            return Err(Error::InvalidParameter { name: "max_links", value: self.max_links as f64, allowed: format!("{m} times a power of two ({m}, {}, {}, ...)", 2 * m, 4 * m) });
         }
         Ok(())
     }
@@ -115,7 +128,7 @@ pub struct Converged {
     pub converged: bool,
 }
 
-/// The record of one cube point with links doubled from `model.links` until the verdict
+/// The record of one cube point with links doubled from `convergence.min_links` until the verdict
 /// and `lambda_max` stop changing, or `convergence.max_links` is reached.
 ///
 /// At each number of links the lumped equilibrium is the one whose top is the continuous
@@ -127,7 +140,7 @@ pub struct Converged {
 /// unconverged.
 pub fn converged_record(model: &LumpedModel, p: &Point, tol: &Tolerance, convergence: &Convergence) -> Result<Converged> {
     let q = model.chain.forward(p, tol)?;
-    let mut links = model.links;
+    let mut links = convergence.min_links;
     let mut last: Option<Record> = None;
     loop {
         let m = model.with_links(links)?;
@@ -154,7 +167,8 @@ pub fn converged_record(model: &LumpedModel, p: &Point, tol: &Tolerance, converg
 
 /// [`converged_record`] of the points `(lbar[i], tbar[i], c[i])`, in parallel.
 pub fn converged_sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64], tol: &Tolerance, convergence: &Convergence) -> Result<Vec<Converged>> {
-    crate::error::check_count("max_links", convergence.max_links, model.links, crate::lumped::MAX_LINKS)?;
+    crate::error::check_count("min_links", convergence.min_links, 2, crate::lumped::MAX_LINKS)?;
+    crate::error::check_count("max_links", convergence.max_links, convergence.min_links, crate::lumped::MAX_LINKS)?;
     convergence.check(model.links)?;
     model.chain.map_points(lbar, tbar, c, |p| converged_record(model, p, tol, convergence))
 }
@@ -181,7 +195,7 @@ mod tests {
     fn converged_records_double_the_links_until_nothing_changes() {
         let m = LumpedModel::new(Chain::default(), 10, PAPER_STIFFNESS, Some(Air::default())).unwrap();
         let tol = Tolerance::default();
-        let conv = Convergence { max_links: 80, lambda_rtol: 0.05, lambda_atol: 1e-3, stable_below: 1e-6 };
+        let conv = Convergence { min_links: 10, max_links: 80, lambda_rtol: 0.05, lambda_atol: 1e-3, stable_below: 1e-6 };
         // A stable bow: its lambda_max (about -1e-4 1/s) moves by less than 1e-3 at once.
         let p = m.chain.point(3.0, 2.0, 0.3).unwrap();
         let bow = converged_record(&m, &p, &tol, &conv).unwrap();
@@ -199,10 +213,15 @@ mod tests {
         assert!(layer.links > 20, "{layer:?}");
         let strict = Convergence { max_links: 20, lambda_rtol: 0.0, lambda_atol: 1e-300, ..conv };
         assert!(!converged_record(&m, &q, &tol, &strict).unwrap().converged);
-        for (max_links, lambda_rtol) in [(5, 0.05), (30, 0.05), (80, 0.0), (80, f64::NAN)] {
-            let e = converged_sweep(&m, &[3.0], &[2.0], &[0.3], &tol, &Convergence { max_links, lambda_rtol, ..conv }).unwrap_err().to_string();
-            assert!(e.contains(if max_links == 80 { "lambda_rtol" } else { "max_links" }), "{e}");
+        for (min_links, max_links, lambda_rtol, name) in
+            [(10, 5, 0.05, "max_links"), (10, 30, 0.05, "max_links"), (10, 80, 0.0, "lambda_rtol"), (10, 80, f64::NAN, "lambda_rtol"), (15, 60, 0.05, "min_links"), (4, 80, 0.05, "min_links"), (1, 8, 0.05, "min_links")]
+        {
+            let e = converged_sweep(&m, &[3.0], &[2.0], &[0.3], &tol, &Convergence { min_links, max_links, lambda_rtol, ..conv }).unwrap_err().to_string();
+            assert!(e.contains(name), "{e}");
         }
+        // From half the model's links: the same chain, its links half as stiff.
+        let from5 = converged_record(&m, &p, &tol, &Convergence { min_links: 5, ..conv }).unwrap();
+        assert!(from5.converged && from5.links >= 10, "{from5:?}");
     }
 
     #[test]

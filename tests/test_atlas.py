@@ -249,6 +249,21 @@ def test_a_converged_atlas_chooses_the_links_per_point(chain, tmp_path, mass):
         rotchain.sweep(model, *grid, converge=True, lambda_atol=-1.0, progress=False)
     with pytest.raises(ValueError, match="power of two"):
         rotchain.sweep(model, *grid, converge=True, max_links=30, progress=False)
+    with pytest.raises(ValueError, match="min_links"):
+        rotchain.sweep(model, *grid, converge=True, min_links=6, progress=False)
+
+
+def test_a_converged_atlas_may_start_below_the_models_links(chain):
+    # The same chain from 5 links: half as many, each half as stiff.
+    model = rotchain.LumpedModel(chain, links=10, mass="rods")
+    grid = np.array([3.0, 12.0]), np.array([0.42, 2.0]), np.array([0.15, 0.3])
+    atlas = rotchain.sweep(model, *grid, converge=True, min_links=5, max_links=80, progress=False)
+    assert set(np.unique(atlas.links)) <= {10, 20, 40, 80} and atlas.metadata["converge"]["min_links"] == 5
+    assert "links doubled per point from 5 up to 80" in atlas.summary()
+    # Where a point settles at the same links from either start, it has the same record.
+    from10 = rotchain.sweep(model, *grid, converge=True, max_links=80, progress=False)
+    same = (atlas.links == from10.links) & atlas.converged
+    assert same.any() and np.array_equal(atlas.lambda_max[same], from10.lambda_max[same])
 
 
 def test_an_atlas_with_fields_this_version_does_not_know_is_refused(atlas, tmp_path):

@@ -70,8 +70,14 @@ def test_a_converged_atlas_from_the_command_line(tmp_path, capsys):
     # The default preset is converged, with rods, on a small grid of its cube.
     assert main(["atlas", "--grid", "2", "2", "2", "--quiet", "-o", str(out)]) == 0
     atlas = rotchain.Atlas.load(out)
-    assert atlas.links.min() >= 20 and atlas.links.max() <= 640 and atlas.metadata["converge"]["max_links"] == 640
-    assert atlas.metadata["mass"] == "rods"
+    assert atlas.links.min() >= 10 and atlas.links.max() <= 640
+    assert (atlas.metadata["converge"]["min_links"], atlas.metadata["converge"]["max_links"], atlas.metadata["mass"]) == (5, 640, "rods")
+    # --links asks for that start, --min-links for another.
+    assert main(["atlas", "--grid", "2", "2", "2", "--links", "20", "--min-links", "10", "--max-links", "40", "--quiet", "-o", str(out)]) == 0
+    atlas = rotchain.Atlas.load(out)
+    assert (atlas.metadata["links"], atlas.metadata["converge"]["min_links"], atlas.metadata["converge"]["max_links"]) == (20, 10, 40)
+    assert main(["atlas", "--grid", "2", "2", "2", "--links", "20", "--min-links", "15", "--quiet", "-o", str(out)]) == 2
+    assert "min_links" in capsys.readouterr().err
 
 
 def test_the_eigensolver_from_the_command_line(tmp_path, capsys):

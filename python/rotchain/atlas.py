@@ -143,7 +143,7 @@ class Atlas:
         """A few lines for a person: grid, model, stable fraction per mode, convergence."""
         m = self.metadata
         conv = m.get("converge")
-        links = f"{m['links']} links" if not conv else f"links doubled per point from {m['links']} up to {conv['max_links']}"
+        links = f"{m['links']} links" if not conv else f"links doubled per point from {conv.get('min_links', m['links'])} up to {conv['max_links']}"
         # Doubled links hold the chain's axial stiffness (LumpedModel.with_links).
         stiffness = f"stiffness {m['stiffness']:g} N/m" + (f" at {m['links']} links, scaled with them" if conv else "")
         lines = [

@@ -23,7 +23,7 @@ ROBOTS = ("paper", "free")
 
 #: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, link masses, and
 #: either a convergence sample or links chosen per point. "default" is converged: links
-#: doubled per point from 10 up to 640 until the verdict and lambda_max settle, rod masses,
+#: doubled per point from 5 up to 640 until the verdict and lambda_max settle, rod masses,
 #: each lumped top held at the continuous shape's (docs/stability.md has the convergence
 #: study and the cost). "converged" is the same on the paper's 50^3 grid. "paper" is the
 #: paper's sweep at its 10 point-mass links (its Tbar axis starts at 0, outside the open
@@ -31,8 +31,8 @@ ROBOTS = ("paper", "free")
 _CUBE = {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999)}
 PRESETS = {
     "paper": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "points", "convergence": 500},
-    "default": {**_CUBE, "grid": (30, 30, 30), "links": 10, "mass": "rods", "converge": True},
-    "converged": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "rods", "converge": True},
+    "default": {**_CUBE, "grid": (30, 30, 30), "links": 10, "mass": "rods", "converge": True, "min_links": 5},
+    "converged": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "rods", "converge": True, "min_links": 5},
 }
 
 
@@ -97,8 +97,9 @@ def _atlas(args) -> int:
     # Asking for a check at twice the links asks for an atlas of fixed links.
     converge = args.converge or preset.get("converge", False) and not args.convergence
     convergence = 0 if converge else preset.get("convergence", 0) if args.convergence is None else args.convergence
+    min_links = args.min_links or (preset.get("min_links", links) if not args.links else links)
     # By default a converged atlas doubles the links up to 640, or the last doubling below.
-    max_links = args.max_links or links * 2 ** max(0, int(np.log2(640 / links)))
+    max_links = args.max_links or min_links * 2 ** max(0, int(np.log2(640 / min_links)))
     out = pathlib.Path(args.output)
     if out.suffix.lower() not in (".h5", ".hdf5", ".nc", ".npz"):
         raise ValueError(f"output {args.output!r} must end in .h5, .hdf5, .nc or .npz")
@@ -123,7 +124,7 @@ def _atlas(args) -> int:
         convergence = 0
     try:
         atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
-                      converge=converge, max_links=max_links, client=client, store=args.store)
+                      converge=converge, min_links=min_links, max_links=max_links, client=client, store=args.store)
     finally:
         if client is not None:
             client.close()
@@ -348,7 +349,8 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--air-equilibrium", action="store_true", help="linearise about the exact equilibrium with air (Newton) instead of the drag-free one")
     a.add_argument("--convergence", type=int, help="grid points recomputed with twice the links (0: no check)")
     a.add_argument("--converge", action="store_true", help="double the links per point from --links until the verdict and lambda_max stop changing")
-    a.add_argument("--max-links", type=int, help="most links a converged atlas tries: --links times a power of two (default: up to 640)")
+    a.add_argument("--min-links", type=int, help="fewest links a converged atlas tries: --links halved or doubled (default: the preset's, or --links)")
+    a.add_argument("--max-links", type=int, help="most links a converged atlas tries: --min-links times a power of two (default: up to 640)")
     a.add_argument("--mass", choices=MASSES, help="link masses: points (the paper's) or rods (default: the preset's)")
     a.add_argument("--eigensolver", choices=("auto", "dense", "structured"), default="auto",
                    help="lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from 20 links)")

@@ -50,15 +50,15 @@ def _run(compute, points, bar) -> dict[str, np.ndarray]:
 def records(model: LumpedModel, L, T, C, options: dict) -> dict[str, np.ndarray]:
     """The Rust sweep of the flat points ``L, T, C`` (contiguous arrays), with the links of
     ``model`` or, with ``options["converge"]``, links chosen per point; ``options`` are
-    :func:`sweep`'s (``rtol``, ``atol``, ``threads``, ``max_links``, ``lambda_rtol``,
-    ``lambda_atol``)."""
+    :func:`sweep`'s (``rtol``, ``atol``, ``threads``, ``min_links``, ``max_links``,
+    ``lambda_rtol``, ``lambda_atol``)."""
     o = options
     if o["converge"]:
-        return model._core.converged_sweep(L, T, C, o["rtol"], o["atol"], o["max_links"], o["lambda_rtol"], o["lambda_atol"], STABILITY_TOLERANCE, o["threads"])
+        return model._core.converged_sweep(L, T, C, o["rtol"], o["atol"], o["min_links"], o["max_links"], o["lambda_rtol"], o["lambda_atol"], STABILITY_TOLERANCE, o["threads"])
     return model._core.sweep(L, T, C, o["rtol"], o["atol"], o["threads"])
 
 
-def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, lambda_rtol, lambda_atol) -> dict:
+def _metadata(model, seconds, check, options) -> dict:
     """How an atlas was made."""
     chain, air = model.chain, model.air
     return {
@@ -69,17 +69,17 @@ def _metadata(model, rtol, atol, seconds, threads, check, converge, max_links, l
         "equilibrium": model.equilibrium_kind,
         "eigensolver": model.eigensolver,
         "mass": model.mass,
-        "rtol": float(rtol),
-        "atol": float(atol),
+        "rtol": options["rtol"],
+        "atol": options["atol"],
         "stability_tolerance": STABILITY_TOLERANCE,
         "rotchain_version": __version__,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "seconds": seconds,
-        "threads": threads or os.cpu_count(),
+        "threads": options["threads"] or os.cpu_count(),
         "convergence": check,
         # A converged atlas holds each lumped equilibrium's top where the continuous shape's is.
-        "converge": {"max_links": max_links, "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol), "pinned": "controls"}
-        if converge
+        "converge": {**{k: options[k] for k in ("min_links", "max_links", "lambda_rtol", "lambda_atol")}, "pinned": "controls"}
+        if options["converge"]
         else None,
     }
 
@@ -94,6 +94,7 @@ def sweep(
     convergence=0,
     seed=0,
     converge=False,
+    min_links=None,
     max_links=640,
     lambda_rtol=0.05,
     lambda_atol=1e-3,
@@ -117,10 +118,11 @@ def sweep(
     links and records, in ``atlas.metadata["convergence"]``, the fraction whose
     stable/unstable verdict changes and the median change of ``lambda_max``.
 
-    ``converge=True`` chooses the links per point instead: from ``model.links`` it doubles
-    them until a doubling keeps the verdict and changes ``lambda_max`` by at most
-    ``max(lambda_atol, lambda_rtol |lambda_max|)`` (1/s), or ``max_links`` (``links``
-    times a power of two) is reached; the atlas then has ``links`` and ``converged`` per
+    ``converge=True`` chooses the links per point instead: from ``min_links`` (default
+    ``model.links``; any power-of-two multiple or fraction of it, the same chain with its
+    link stiffness scaled) it doubles them until a doubling keeps the verdict and changes
+    ``lambda_max`` by at most ``max(lambda_atol, lambda_rtol |lambda_max|)`` (1/s), or
+    ``max_links`` (``min_links`` times a power of two) is reached; the atlas then has ``links`` and ``converged`` per
     point, and its record is the one with the most links computed. Each lumped
     equilibrium then holds its top where the continuous shape's is (``r``, ``h``), as the
     robot does: pinned there, the verdicts settle in fewer links.
@@ -150,11 +152,12 @@ def sweep(
     if converge:
         if convergence:
             raise ValueError(f"convergence = {convergence}: a converged atlas (converge=True) checks every point itself")
-        max_links = _count("max_links", max_links, model.links)
+        min_links = model.links if min_links is None else _count("min_links", min_links, 2)
+        max_links = _count("max_links", max_links, min_links)
         for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
-    options = {"converge": bool(converge), "max_links": int(max_links), "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol),
+    options = {"converge": bool(converge), "min_links": int(min_links or model.links), "max_links": int(max_links), "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol),
                "rtol": float(rtol), "atol": float(atol), "threads": threads}
     shape = tuple(a.size for a in axes)
     started = time.perf_counter()
@@ -187,7 +190,7 @@ def sweep(
                     "verdict_changed": float(changed.mean()),
                     "median_change": float(np.median(np.abs(fine - coarse))),
                 }
-    metadata = _metadata(model, rtol, atol, time.perf_counter() - started, threads, check, converge, max_links, lambda_rtol, lambda_atol)
+    metadata = _metadata(model, time.perf_counter() - started, check, options)
     if distributed:
         metadata["distributed"] = distributed
     data = {name: arr.reshape(shape) for name, arr in flat.items()}
