@@ -7,7 +7,8 @@
 //! per N (default 2000) and `ROTCHAIN_AGREEMENT_LINKS` the N (default `10,20,40,80`).
 
 use rayon::prelude::*;
-use rotchain::dynamics::{lambda_max, Air, LumpedModel};
+use rotchain::dynamics::{Air, LumpedModel};
+use rotchain::stability::lambda_max;
 use rotchain::lumped::{Masses, PAPER_STIFFNESS};
 use rotchain::spectrum::{self, Search};
 use rotchain::Chain;

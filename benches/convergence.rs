@@ -13,7 +13,8 @@
 //! `cargo bench --bench convergence` (`ROTCHAIN_CONVERGENCE_POINTS` points, default 300).
 
 use rayon::prelude::*;
-use rotchain::dynamics::{Air, Eigensolver, LumpedModel};
+use rotchain::dynamics::{Air, LumpedModel};
+use rotchain::stability::Eigensolver;
 use rotchain::lumped::{with_top, Masses, PAPER_STIFFNESS};
 use rotchain::{Chain, Point, Tolerance};
 use std::time::Instant;

@@ -2,12 +2,14 @@
 //! record (shape, equilibrium, Jacobian, eigenvalues), for N = 10, 20, 40, 80 links; and
 //! `lambda_max` by the dense eigenvalues against the structured eigensolver
 //! ([`rotchain::spectrum`]) at a stable and an unstable configuration, for N = 10 to 320;
-//! and the planner's check of one leg ([`rotchain::continuation::check_edges`]) by either
+//! and the planner's check of one leg ([`rotchain::legs::check_edges`]) by either
 //! eigensolver, for N = 20 to 80. Run with `cargo bench --bench stability`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use rotchain::continuation::{check_edges, Options};
-use rotchain::dynamics::{eigenvalues, lambda_max, Air, Eigensolver, LumpedModel, State};
+use rotchain::continuation::Options;
+use rotchain::dynamics::{Air, LumpedModel, State};
+use rotchain::legs::check_edges;
+use rotchain::stability::{eigenvalues, lambda_max, Eigensolver};
 use rotchain::lumped::PAPER_STIFFNESS;
 use rotchain::spectrum::{self, Search};
 use rotchain::sweep::record;

@@ -14,14 +14,9 @@
 //! shrink to nothing while the tangent grows.
 
 use crate::chain::Chain;
-use crate::dynamics::{eigenvalues, LumpedModel};
-use crate::spectrum::{self, Search};
 use crate::error::{check_open, Error, Result};
-use rayon::prelude::*;
 use crate::ode::Tolerance;
 use crate::shape::{sensitivity, Point, Sensitivity};
-use faer::linalg::solvers::Solve;
-use faer::Mat;
 
 /// How a continuation ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -207,124 +202,6 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
     Ok(branch)
 }
 
-/// Relative error accepted in the slowest mode's rate where `lambda_max`'s run at the
-/// origin did not converge it and a run of its own must: the gains need it to a few digits.
-const SLOWEST_TOLERANCE: f64 = 1e-10;
-
-/// What following one candidate edge gave: the planner's expensive check.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EdgeCheck {
-    /// How the continuation ended.
-    pub outcome: Outcome,
-    /// The last configuration reached.
-    pub end: Point,
-    /// The largest `lambda_max` of `model` along the branch, 1/s; for a leg given up on,
-    /// the first above `give_up_above`, from where the rest of it went unevaluated.
-    pub max_lambda: f64,
-    /// Points along the branch.
-    pub points: usize,
-    /// How far the chain lags behind the branch per unit speed along it (m s): at path
-    /// speed `ds/dt` the chain trails its quasi-static shape by up to `lag_gain ds/dt`.
-    pub lag_gain: f64,
-    /// The free oscillation a jump of the path acceleration `d2s/dt2` leaves behind, per
-    /// unit jump (m s^2): `|X_s| / |lambda|^2` of the slowest mode, the largest along the
-    /// branch.
-    pub transient_gain: f64,
-    /// The smallest `|lambda|` along the branch (1/s): the slowest mode's rate.
-    pub slowest: f64,
-}
-
-/// Follows each edge (from a configuration along the straight control segment to a target
-/// control `(r, omega, h)`, `r` signed) and evaluates `lambda_max` and the quasi-static gains along
-/// it; edges in parallel on the current rayon pool, each computed alone. A leg whose
-/// `lambda_max` passes `give_up_above` fails the planner's check there, so its evaluation
-/// stops (`f64::INFINITY` evaluates every leg whole).
-///
-/// The gains come from the linearised dynamics `e' = J e - Y'` of the deviation `e` from
-/// the moving equilibrium `Y(s(t)) = (X(s), 0)` (node positions `X`, velocities zero in the
-/// rotating frame), `Y' = (X_s s', 0)`. At steady path speed `s'` the deviation settles to
-/// `J^-1 Y'`, the first term of the adiabatic expansion: the chain lags its branch, mostly
-/// by the Coriolis force of the shape's own motion, which pushes it out of its plane. Its
-/// largest node displacement per unit `s'` along the branch is `lag_gain`. A change of
-/// `s'` over a time short against a mode's period `1/|lambda|` leaves that mode
-/// oscillating with up to `|X_s| s'' / |lambda|^2` (an oscillator whose rest point
-/// accelerates): `transient_gain` takes the slowest mode and the largest `|X_s|` along
-/// the branch. (The next term of the expansion, `J^-2 Y''`, gave a third of this on the
-/// legs measured, because the gyroscopic modes are far from orthogonal; and even this
-/// undershoots when `s'` changes within one period, so the planner also stretches speed
-/// changes over a period of the slowest mode, `slowest`.)
-/// Near a fold `J` becomes singular and both gains grow without bound, as quasi-statics
-/// fails there.
-pub fn check_edges(model: &LumpedModel, edges: &[(Point, [f64; 3])], options: &Options, tol: &Tolerance, give_up_above: f64) -> Result<Vec<EdgeCheck>> {
-    edges
-        .par_iter()
-        .enumerate()
-        .map(|(i, (start, target))| {
-            let br = follow(&model.chain, start, &[*target], options, tol).map_err(|e| e.at_element(i))?;
-            // Equilibria as the points are reached: a leg given up on needs no more.
-            let mut equilibria = Vec::with_capacity(br.points.len());
-            let (mut max_lambda, mut lag_gain, mut transient_gain, mut slowest_all) = (f64::NEG_INFINITY, 0.0f64, 0.0f64, f64::INFINITY);
-            for (k, p) in br.points.iter().enumerate() {
-                let (a, b) = (k.saturating_sub(1), (k + 1).min(br.points.len() - 1));
-                while equilibria.len() <= b {
-                    equilibria.push(model.equilibrium(&br.points[equilibria.len()])?);
-                }
-                let jac = model.blocks_from(&equilibria[k], p)?;
-                // The shape's velocity along the branch, per unit path parameter, by
-                // central differences.
-                let velocity = (br.points.len() > 1).then(|| {
-                    let dt = br.t[b] - br.t[a];
-                    let (xa, xb) = (&equilibria[a].positions, &equilibria[b].positions);
-                    (0..3 * jac.nodes()).map(|j| (xb[1 + j / 3][j % 3] - xa[1 + j / 3][j % 3]) / dt).collect::<Vec<f64>>()
-                });
-                let (lambda, slowest, lag) = if model.structured() {
-                    let search = Search::default();
-                    let lag = velocity.as_ref().map(|v| spectrum::lag(&jac, v).map(|x| x.map_or(f64::INFINITY, |x| largest_displacement(&x)))).transpose()?;
-                    let rightmost = spectrum::lambda_max(&jac, &search)?;
-                    let slowest = match rightmost.slowest {
-                        Some(rate) => rate,
-                        None => spectrum::slowest(&jac, &Search { tolerance: SLOWEST_TOLERANCE, ..search })?,
-                    };
-                    (rightmost.lambda_max, slowest, lag)
-                } else {
-                    let dense = jac.dense();
-                    let ev = eigenvalues(&dense)?;
-                    let lag = velocity.as_ref().map(|v| {
-                        let rhs = Mat::from_fn(dense.nrows(), 1, |j, _| v.get(j).copied().unwrap_or(0.0));
-                        largest_displacement(&dense.partial_piv_lu().solve(&rhs).col_as_slice(0)[..v.len()])
-                    });
-                    (ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max), ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min), lag)
-                };
-                max_lambda = max_lambda.max(lambda);
-                if max_lambda > give_up_above {
-                    break;
-                }
-                slowest_all = slowest_all.min(slowest);
-                if let (Some(v), Some(lag)) = (&velocity, lag) {
-                    lag_gain = lag_gain.max(lag);
-                    transient_gain = transient_gain.max(if slowest > 0.0 { largest_displacement(v) / (slowest * slowest) } else { f64::INFINITY });
-                }
-            }
-            if !max_lambda.is_finite() {
-                return Err(Error::NotConverged("eigenvalues are not finite".into()).at_element(i));
-            }
-            Ok(EdgeCheck { outcome: br.outcome, end: *br.points.last().unwrap_or(start), max_lambda, points: br.points.len(), lag_gain, transient_gain, slowest: slowest_all })
-        })
-        .collect()
-}
-
-/// The largest node displacement of positions `[x_1 .. x_{N-1}]`.
-fn largest_displacement(positions: &[f64]) -> f64 {
-    positions
-        .chunks(3)
-        .map(|x| {
-            let d = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-            // A singular Jacobian (a fold) gives no finite gain.
-            if d.is_finite() { d } else { f64::INFINITY }
-        })
-        .fold(0.0, f64::max)
-}
-
 enum Corrected {
     Converged([f64; 2], Sensitivity, [f64; 2]),
     /// Newton did not converge; `outside` when it was stopped at the cube's edge.
@@ -358,7 +235,6 @@ fn correct(pb: &Problem<'_>, mut x: [f64; 2], t: f64, accept: f64) -> Result<Cor
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::{lambda_max, Eigensolver};
     use crate::inverse::{solve_controls, Search};
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
@@ -473,54 +349,6 @@ mod tests {
         let br = follow(&chain, &a, &[[r + 0.3, omega, h]], &Options::default(), &tol).unwrap();
         assert_eq!(br.outcome, Outcome::LeftCube);
         assert!(br.points.last().unwrap().tbar > 20.0);
-    }
-
-    #[test]
-    fn edge_checks_follow_each_edge_and_bound_lambda() {
-        let chain = Chain::default();
-        let tol = Tolerance::default();
-        let model = LumpedModel::new(chain, 10, crate::lumped::PAPER_STIFFNESS, Some(crate::dynamics::Air::default())).unwrap();
-        let a = chain.point(10.0, 2.0, 0.5).unwrap();
-        let b = chain.point(11.0, 2.3, 0.55).unwrap();
-        let taut = chain.point(3.0, 2.0, 0.3).unwrap();
-        let [r, omega, h] = controls(&chain, &taut);
-        let edges = [(a, controls(&chain, &b)), (taut, [r + 0.3, omega, h])];
-        let checks = check_edges(&model, &edges, &Options::default(), &tol, f64::INFINITY).unwrap();
-        assert_eq!(checks[0].outcome, Outcome::Reached);
-        assert!((checks[0].end.tbar - b.tbar).abs() < 1e-8 && (checks[0].end.c - b.c).abs() < 1e-8);
-        let br = follow(&chain, &a, &[controls(&chain, &b)], &Options::default(), &tol).unwrap();
-        let lam = br.points.iter().map(|p| lambda_max(&model.equilibrium_jacobian(p).unwrap()).unwrap()).fold(f64::NEG_INFINITY, f64::max);
-        assert_eq!((checks[0].max_lambda, checks[0].points), (lam, br.points.len()));
-        let c = &checks[0];
-        assert!(c.lag_gain > 0.0 && c.lag_gain.is_finite() && c.transient_gain > 0.0 && c.transient_gain.is_finite());
-        let slowest = br.points.iter().map(|p| eigenvalues(&model.equilibrium_jacobian(p).unwrap()).unwrap().iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min)).fold(f64::INFINITY, f64::min);
-        assert_eq!(c.slowest, slowest);
-        assert_eq!(checks[1].outcome, Outcome::LeftCube);
-        // Given up on above 1/s, the unstable leg stops at its first point above; a bound
-        // it never passes changes nothing.
-        let given_up = check_edges(&model, &edges[..1], &Options::default(), &tol, 1.0).unwrap()[0];
-        assert!(lam > 1.0 && given_up.max_lambda > 1.0 && given_up.max_lambda <= lam, "{} {lam}", given_up.max_lambda);
-        assert_eq!(check_edges(&model, &edges[..1], &Options::default(), &tol, lam).unwrap()[0], checks[0]);
-    }
-
-    #[test]
-    fn structured_edge_checks_agree_with_dense_ones() {
-        // A stable leg and an unstable one, at 40 links.
-        let chain = Chain::default();
-        let tol = Tolerance::default();
-        let dense = LumpedModel::new(chain, 40, crate::lumped::PAPER_STIFFNESS, Some(crate::dynamics::Air::default())).unwrap().solved_by(Eigensolver::Dense);
-        let structured = dense.solved_by(Eigensolver::Structured);
-        let legs = [((10.0, 2.0, 0.5), (11.0, 2.3, 0.55)), ((3.0, 2.0, 0.3), (3.4, 2.1, 0.42))];
-        let edges: Vec<_> = legs.iter().map(|&((l, t, c), (l2, t2, c2))| (chain.point(l, t, c).unwrap(), controls(&chain, &chain.point(l2, t2, c2).unwrap()))).collect();
-        let (d, s) = (check_edges(&dense, &edges, &Options::default(), &tol, f64::INFINITY).unwrap(), check_edges(&structured, &edges, &Options::default(), &tol, f64::INFINITY).unwrap());
-        for (d, s) in d.iter().zip(&s) {
-            assert_eq!((d.outcome, d.end, d.points), (s.outcome, s.end, s.points));
-            assert!((d.max_lambda - s.max_lambda).abs() < 1e-6, "{} {}", d.max_lambda, s.max_lambda);
-            for (x, y) in [(d.slowest, s.slowest), (d.lag_gain, s.lag_gain), (d.transient_gain, s.transient_gain)] {
-                assert!((x - y).abs() <= 1e-6 * x.abs(), "{x} {y}");
-            }
-        }
-        assert!(s[0].max_lambda > 1.0 && s[1].max_lambda < 0.0);
     }
 
     #[test]

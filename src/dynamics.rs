@@ -17,6 +17,8 @@
 
 use crate::chain::Chain;
 use crate::error::{check_open, Error, Result};
+use crate::jacobian::JacobianBlocks;
+use crate::stability::Eigensolver;
 use crate::lumped::{across, equilibrium, with_top, Equilibrium, Masses};
 use crate::shape::Point;
 use faer::linalg::solvers::Solve;
@@ -62,28 +64,6 @@ pub enum Linearisation {
     /// At the exact equilibrium with air, found by Newton's method from the drag-free one.
     WithAir,
 }
-
-/// How `lambda_max` is computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Eigensolver {
-    /// All eigenvalues of the dense Jacobian ([`eigenvalues`]), `O(N^3)`.
-    Dense,
-    /// Shift-invert Arnoldi on the block-tridiagonal structure ([`crate::spectrum`]),
-    /// `O(N)`.
-    Structured,
-    /// Dense below [`STRUCTURED_FROM_LINKS`] links, structured from there: below, the
-    /// dense eigenvalues are the faster (`cargo bench --bench stability`).
-    Auto,
-}
-
-/// From how many links [`Eigensolver::Auto`] uses the structured eigensolver.
-pub const STRUCTURED_FROM_LINKS: usize = 20;
-
-/// Below how many links [`Eigensolver::Auto`] leaves configurations the origin's run does
-/// not settle to the dense eigenvalues (see [`LumpedModel::lambda_max`]). Over stable rod
-/// configurations at 20 links the dense eigenvalues take 2.3 ms and the structured search
-/// 3.8 ms; at 40 links, 16 ms against 6 ms (`cargo bench --bench convergence`).
-pub const DENSE_EDGE_BELOW: usize = 24;
 
 /// The lumped model of a chain: `links` springs of stiffness `stiffness`, in `air`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,81 +173,6 @@ impl State {
     }
 }
 
-/// The Jacobian of the `n = N - 1` moving nodes by its 3x3 blocks: the linearised
-/// equations of motion are `M xddot = K x + D xdot`, with `M` the mass matrix over the link
-/// mass (the identity for point masses, `tridiag(1/6, 2/3, 1/6)` per coordinate for rods),
-/// `K` (position) and `D` (velocity) block-tridiagonal: forces couple only neighbouring
-/// nodes (for point masses `D` is block-diagonal). The first-order Jacobian is
-/// `[[0, I], [M^-1 K, M^-1 D]]`. Entries in 1/s^2 and 1/s.
-#[derive(Debug, Clone, PartialEq)]
-pub struct JacobianBlocks {
-    /// `K_{i,i}`, node `i = 1..n` at index `i - 1`.
-    pub k_diag: Vec<Matrix3<f64>>,
-    /// `K_{i,i-1}`, node `i = 2..n` at index `i - 2`.
-    pub k_below: Vec<Matrix3<f64>>,
-    /// `K_{i,i+1}`, node `i = 1..n-1` at index `i - 1`.
-    pub k_above: Vec<Matrix3<f64>>,
-    /// `D_{i,i}`, node `i = 1..n` at index `i - 1`.
-    pub d: Vec<Matrix3<f64>>,
-    /// `D_{i,i-1}`, node `i = 2..n` at index `i - 2`.
-    pub d_below: Vec<Matrix3<f64>>,
-    /// `D_{i,i+1}`, node `i = 1..n-1` at index `i - 1`.
-    pub d_above: Vec<Matrix3<f64>>,
-    /// The mass matrix.
-    pub masses: Masses,
-}
-
-impl JacobianBlocks {
-    fn zeros(n: usize, masses: Masses) -> Self {
-        let z = |k: usize| vec![Matrix3::zeros(); k];
-        JacobianBlocks { k_diag: z(n), k_below: z(n - 1), k_above: z(n - 1), d: z(n), d_below: z(n - 1), d_above: z(n - 1), masses }
-    }
-
-    /// Number of moving nodes `n = N - 1`; the state has `6 n` entries.
-    pub fn nodes(&self) -> usize {
-        self.k_diag.len()
-    }
-
-    /// The dense `6 n x 6 n` Jacobian.
-    pub fn dense(&self) -> Mat<f64> {
-        let n = self.nodes();
-        let mut jac = Mat::<f64>::zeros(6 * n, 6 * n);
-        for k in 0..3 * n {
-            jac[(k, 3 * n + k)] = 1.0;
-        }
-        let mut put = |i: usize, j: usize, b: &Matrix3<f64>| {
-            for a in 0..3 {
-                for c in 0..3 {
-                    jac[(3 * n + 3 * i + a, 3 * j + c)] = b[(a, c)];
-                }
-            }
-        };
-        for i in 0..n {
-            put(i, i, &self.k_diag[i]);
-            put(i, n + i, &self.d[i]);
-            if i > 0 {
-                put(i, i - 1, &self.k_below[i - 1]);
-                put(i - 1, i, &self.k_above[i - 1]);
-                put(i, n + i - 1, &self.d_below[i - 1]);
-                put(i - 1, n + i, &self.d_above[i - 1]);
-            }
-        }
-        if self.masses != Masses::Points {
-            // The lower half holds M J's rows: divide by M column by column.
-            for col in 0..6 * n {
-                let mut x: Vec<Vector3<f64>> = (0..n).map(|i| Vector3::from_fn(|a, _| jac[(3 * n + 3 * i + a, col)])).collect();
-                self.masses.solve(&mut x);
-                for (i, v) in x.iter().enumerate() {
-                    for a in 0..3 {
-                        jac[(3 * n + 3 * i + a, col)] = v[a];
-                    }
-                }
-            }
-        }
-        jac
-    }
-}
-
 impl LumpedModel {
     /// A checked model.
     pub fn new(chain: Chain, links: usize, stiffness: f64, air: Option<Air>) -> Result<Self> {
@@ -303,32 +208,13 @@ impl LumpedModel {
 
     /// Whether the model's eigensolver works on the block structure at its number of links.
     pub fn structured(&self) -> bool {
-        match self.eigensolver {
-            Eigensolver::Dense => false,
-            Eigensolver::Structured => true,
-            Eigensolver::Auto => self.links >= STRUCTURED_FROM_LINKS,
-        }
+        self.eigensolver.structured(self.links)
     }
 
-    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver. Below
-    /// [`DENSE_EDGE_BELOW`] links [`Eigensolver::Auto`] tries the structured run at the
-    /// origin first where the configuration is statically unstable (as most unstable ones
-    /// are; that run then settles them), and leaves the rest to the dense eigenvalues,
-    /// faster there than the structured search of the spectrum's upper edge.
+    /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver
+    /// ([`Eigensolver::lambda_max`]).
     pub fn lambda_max(&self, jac: &JacobianBlocks) -> Result<f64> {
-        let search = crate::spectrum::Search::default();
-        if !self.structured() {
-            return lambda_max(&jac.dense());
-        }
-        if self.eigensolver == Eigensolver::Auto && self.links < DENSE_EDGE_BELOW {
-            if crate::spectrum::static_index(jac) != Some(0) {
-                if let Some(r) = crate::spectrum::certified_unstable(jac, &search)? {
-                    return Ok(r.lambda_max);
-                }
-            }
-            return lambda_max(&jac.dense());
-        }
-        Ok(crate::spectrum::lambda_max(jac, &search)?.lambda_max)
+        self.eigensolver.lambda_max(self.links, jac)
     }
 
     /// `lambda_max` at a cube point, by the model's eigensolver.
@@ -598,93 +484,13 @@ impl LumpedModel {
     }
 }
 
-/// Balances `a` in place by a diagonal similarity of powers of 2 (Parlett & Reinsch,
-/// *Numer. Math.* 13, 1969; LAPACK's `dgebal` without permutations), so that each row and
-/// its column have comparable norms. The Jacobian's stiff links make its position-velocity
-/// blocks differ by ten orders of magnitude; unbalanced, the QR algorithm's round-off
-/// (about `eps |J|`, 1e-6 to 1e-5 1/s) swamps the air damping (1e-4 1/s) and moves
-/// `lambda_max` by up to 25% at 40 links; balanced, it is below 1e-9 1/s.
-fn balance(a: &mut Mat<f64>) {
-    let n = a.nrows();
-    for _ in 0..100 {
-        let mut converged = true;
-        for i in 0..n {
-            let (mut col, mut row) = (0.0f64, 0.0f64);
-            for j in (0..n).filter(|&j| j != i) {
-                col += a[(j, i)].abs();
-                row += a[(i, j)].abs();
-            }
-            if col == 0.0 || row == 0.0 {
-                continue;
-            }
-            let (total, mut f) = (col + row, 1.0f64);
-            while col < row / 2.0 {
-                col *= 2.0;
-                row /= 2.0;
-                f *= 2.0;
-            }
-            while col >= row * 2.0 {
-                col /= 2.0;
-                row *= 2.0;
-                f /= 2.0;
-            }
-            if col + row < 0.95 * total {
-                converged = false;
-                for j in 0..n {
-                    a[(i, j)] /= f;
-                    a[(j, i)] *= f;
-                }
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-}
-
-/// Eigenvalues of a real square matrix, as `(re, im)` pairs: balanced, then faer's dense
-/// Hessenberg-QR algorithm.
-pub fn eigenvalues(jac: &Mat<f64>) -> Result<Vec<(f64, f64)>> {
-    let mut a = jac.clone();
-    balance(&mut a);
-    let ev = a.eigenvalues().map_err(|e| Error::NotConverged(format!("eigenvalues: {e:?}")))?;
-    Ok(ev.into_iter().map(|z| (z.re, z.im)).collect())
-}
-
-/// The largest real part of the eigenvalues, `lambda_max`.
-pub fn lambda_max(jac: &Mat<f64>) -> Result<f64> {
-    let ev = eigenvalues(jac)?;
-    let max = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
-    if max.is_finite() {
-        Ok(max)
-    } else {
-        Err(Error::NotConverged("eigenvalues are not finite".into()))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stability::{eigenvalues, lambda_max};
 
     fn model(links: usize, air: Option<Air>) -> LumpedModel {
         LumpedModel::new(Chain::default(), links, crate::lumped::PAPER_STIFFNESS, air).unwrap()
-    }
-
-    #[test]
-    fn auto_agrees_with_the_dense_eigenvalues_where_it_mixes_the_solvers() {
-        for masses in [Masses::Points, Masses::Rods] {
-            let auto = model(20, Some(Air::default())).with_masses(masses);
-            assert!(auto.links < DENSE_EDGE_BELOW && auto.structured());
-            let mut verdicts = [0; 2];
-            for (l, t, c) in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (31.33, 5.37, 0.693), (12.0, 0.42, 0.15), (35.0, 2.78, 0.693), (5.0, 1.0, 0.3)] {
-                let p = auto.chain.point(l, t, c).unwrap();
-                let jac = auto.blocks_from(&auto.equilibrium(&p).unwrap(), &p).unwrap();
-                let (fast, dense) = (auto.lambda_max(&jac).unwrap(), lambda_max(&jac.dense()).unwrap());
-                assert!((fast - dense).abs() < 1e-6 * (1.0 + dense.abs()), "{masses:?} ({l}, {t}, {c}): {fast} against {dense}");
-                verdicts[usize::from(dense > 1e-6)] += 1;
-            }
-            assert!(verdicts[0] > 0 && verdicts[1] > 0, "{verdicts:?}");
-        }
     }
 
     /// A state away from equilibrium: nodes pushed out of plane, moving.
@@ -897,24 +703,6 @@ mod tests {
         }
         let lm = lambda_max(&jac).unwrap();
         assert!(lm.abs() < 1e-9 * scale, "lambda_max {lm} (spectral radius {scale})");
-    }
-
-    #[test]
-    fn balancing_makes_lambda_max_exact_to_round_off() {
-        // Without air a stable spectrum is on the imaginary axis: lambda_max is the round-off.
-        for links in [10, 20, 40] {
-            let m = model(links, None);
-            let jac = m.equilibrium_jacobian(&m.chain.point(3.0, 2.0, 0.3).unwrap()).unwrap();
-            let lm = lambda_max(&jac).unwrap();
-            assert!(lm.abs() < 1e-9, "N = {links}: lambda_max {lm}");
-        }
-        // A similarity by an arbitrary diagonal does not move the eigenvalues.
-        let m = model(20, Some(Air::default()));
-        let jac = m.equilibrium_jacobian(&m.chain.point(3.0, 2.0, 0.3).unwrap()).unwrap();
-        let d = |i: usize| 10f64.powi((i % 7) as i32 - 3);
-        let skewed = Mat::from_fn(jac.nrows(), jac.ncols(), |i, j| jac[(i, j)] * d(i) / d(j));
-        let (a, b) = (lambda_max(&jac).unwrap(), lambda_max(&skewed).unwrap());
-        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
     }
 
     #[test]

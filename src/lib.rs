@@ -24,6 +24,8 @@ pub mod drive;
 pub mod error;
 pub mod grid;
 pub mod inverse;
+pub mod jacobian;
+pub mod legs;
 pub mod lumped;
 pub mod rods;
 pub mod saddle;
@@ -33,6 +35,7 @@ pub mod shooting;
 pub mod simulation;
 pub mod steady;
 pub mod spectrum;
+pub mod stability;
 pub mod sweep;
 
 #[cfg(feature = "python")]

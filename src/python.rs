@@ -6,8 +6,10 @@
 //! Rust buffers (no copy).
 
 use crate::chain::{Chain, Controls};
-use crate::continuation::{check_edges, fold_determinant, follow, Options, Outcome};
-use crate::dynamics::{eigenvalues, Air, Eigensolver, Linearisation, LumpedModel};
+use crate::continuation::{fold_determinant, follow, Options, Outcome};
+use crate::dynamics::{Air, Linearisation, LumpedModel};
+use crate::legs::check_edges;
+use crate::stability::{eigenvalues, Eigensolver};
 use crate::sweep::{converged_sweep, sweep, Converged, Convergence, Record};
 use crate::error::{Error, Result};
 use crate::inverse::{solve_controls, Search};
@@ -540,8 +542,9 @@ impl PyLumpedModel {
 
     /// The planner's edge checks: from each `starts` row `(Lbar, Tbar, c)` along the straight
     /// control segment to the `targets` row `(r, omega, h)` (`r` signed); a dict with `outcome` (list of
-    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`, `slowest`;
-    /// a leg's eigenvalues stop at its first point over `give_up_above`.
+    /// str), `end` `(n, 3)`, `max_lambda`, `points`, `lag_gain`, `transient_gain`, `slowest`,
+    /// and per leg its branch: `t` (path parameter), `branch` (rows `(Lbar, Tbar, c)`) and
+    /// `lambda_along`; a leg's eigenvalues stop at its first point over `give_up_above`.
     #[pyo3(signature = (starts, targets, max_step, tbar_max, rtol, atol, give_up_above, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn check_edges<'py>(
@@ -573,11 +576,20 @@ impl PyLumpedModel {
             on_threads(threads, || check_edges(&model, &edges, &options, &tol, give_up_above))
         })?;
         let d = PyDict::new(py);
-        d.set_item("outcome", checks.iter().map(|c| outcome_name(c.outcome)).collect::<Vec<_>>())?;
-        let end: Vec<nalgebra::Vector3<f64>> = checks.iter().map(|c| nalgebra::Vector3::new(c.end.lbar, c.end.tbar, c.end.c)).collect();
+        d.set_item("outcome", checks.iter().map(|c| outcome_name(c.branch.outcome)).collect::<Vec<_>>())?;
+        let end: Vec<nalgebra::Vector3<f64>> = checks.iter().map(|c| c.end()).map(|e| nalgebra::Vector3::new(e.lbar, e.tbar, e.c)).collect();
         d.set_item("end", rows3_array(py, &end)?)?;
         float_column(&d, &checks, "max_lambda", |c| c.max_lambda)?;
-        int_column(&d, &checks, "points", |c| c.points as u32)?;
+        int_column(&d, &checks, "points", |c| c.branch.points.len() as u32)?;
+        // Each leg's branch, and lambda_max along the part of it evaluated.
+        let branches = checks.iter().map(|c| {
+            let cube: Vec<nalgebra::Vector3<f64>> = c.branch.points.iter().map(|p| nalgebra::Vector3::new(p.lbar, p.tbar, p.c)).collect();
+            Ok((c.branch.t.clone().into_pyarray(py), rows3_array(py, &cube)?, c.lambda.clone().into_pyarray(py)))
+        });
+        let (t, cube, lambda): (Vec<_>, Vec<_>, Vec<_>) = unzip3(branches.collect::<PyResult<Vec<_>>>()?);
+        d.set_item("t", t)?;
+        d.set_item("branch", cube)?;
+        d.set_item("lambda_along", lambda)?;
         float_column(&d, &checks, "lag_gain", |c| c.lag_gain)?;
         float_column(&d, &checks, "transient_gain", |c| c.transient_gain)?;
         float_column(&d, &checks, "slowest", |c| c.slowest)?;
@@ -632,6 +644,17 @@ impl PyLumpedModel {
         d.set_item("converged", out.iter().map(|q| q.converged).collect::<Vec<bool>>().into_pyarray(py))?;
         Ok(d)
     }
+}
+
+/// Three lists from a list of triples.
+fn unzip3<A, B, C>(rows: Vec<(A, B, C)>) -> (Vec<A>, Vec<B>, Vec<C>) {
+    let mut out = (Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()), Vec::with_capacity(rows.len()));
+    for (a, b, c) in rows {
+        out.0.push(a);
+        out.1.push(b);
+        out.2.push(c);
+    }
+    out
 }
 
 /// The atlas's columns of records (MODEL.md section 4), one array each.

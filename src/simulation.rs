@@ -310,7 +310,8 @@ fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &D
 mod tests {
     use super::*;
     use crate::chain::Chain;
-    use crate::dynamics::{lambda_max, Air};
+    use crate::dynamics::Air;
+    use crate::stability::lambda_max;
     use crate::lumped::PAPER_STIFFNESS;
     use crate::shape::Point;
 

@@ -1,5 +1,5 @@
 //! `lambda_max` from the block structure of the Jacobian, in time about linear in `N`,
-//! against the dense `O(N^3)` eigenvalues of [`crate::dynamics::eigenvalues`].
+//! against the dense `O(N^3)` eigenvalues of [`crate::stability::eigenvalues`].
 //!
 //! The Jacobian is `J = [[0, I], [M^-1 K, M^-1 D]]` with `K`, `D` and the mass matrix
 //! `M` block-tridiagonal ([`JacobianBlocks`]; for point masses `M = I` and `D` is
@@ -56,7 +56,7 @@
 //! band). Each run costs `O(n m^2)` for `m` steps, so a configuration costs `O(n)` against
 //! the dense `O(n^3)`.
 
-use crate::dynamics::JacobianBlocks;
+use crate::jacobian::JacobianBlocks;
 use crate::lumped::Masses;
 use crate::error::{Error, Result};
 use faer::c64;
@@ -638,7 +638,8 @@ fn spectral_bound(jac: &JacobianBlocks) -> f64 {
 /// lie within `1e-2` 1/s of the axis, far closer than their spacing).
 ///
 /// ```
-/// use rotchain::dynamics::{lambda_max, Air, LumpedModel};
+/// use rotchain::dynamics::{Air, LumpedModel};
+/// use rotchain::stability::lambda_max;
 /// use rotchain::spectrum::{self, Search};
 /// use rotchain::Chain;
 /// let model = LumpedModel::new(Chain::default(), 40, rotchain::lumped::PAPER_STIFFNESS, Some(Air::default())).unwrap();
@@ -915,7 +916,8 @@ pub fn lag(jac: &JacobianBlocks, a: &[f64]) -> Result<Option<Vec<f64>>> {
 mod tests {
     use super::*;
     use crate::chain::Chain;
-    use crate::dynamics::{self, Air, LumpedModel};
+    use crate::dynamics::{Air, LumpedModel};
+    use crate::stability;
     use crate::lumped::PAPER_STIFFNESS;
 
     fn model(links: usize) -> LumpedModel {
@@ -962,7 +964,7 @@ mod tests {
                 let Some(jac) = blocks(&m, q) else { continue };
                 all += 1;
                 let dense = jac.dense();
-                let ev = dynamics::eigenvalues(&dense).unwrap();
+                let ev = stability::eigenvalues(&dense).unwrap();
                 let expected = ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min);
                 let got = slowest(&jac, &Search::default()).unwrap();
                 assert!((got - expected).abs() <= 1e-8 * expected, "N = {links} at {q:?}: slowest {got} vs dense {expected}");
@@ -1009,7 +1011,7 @@ mod tests {
             let (mut stable, mut unstable) = (0, 0);
             for q in points(count, 7 + links as u64) {
                 let Some(jac) = blocks(&m, q) else { continue };
-                let dense = dynamics::lambda_max(&jac.dense()).unwrap();
+                let dense = stability::lambda_max(&jac.dense()).unwrap();
                 let fast = lambda_max(&jac, &Search::default()).unwrap();
                 assert!((fast.lambda_max - dense).abs() <= 1e-6, "N = {links}, {masses:?} at {q:?}: {} vs dense {dense}", fast.lambda_max);
                 if dense > 0.0 {
@@ -1056,7 +1058,7 @@ mod tests {
     fn no_eigenvalue_outside_the_disk_beats_the_bound() {
         for (q, masses) in [(17.0, 0.3, 0.4), (21.0, 19.96, 0.153), (3.0, 2.0, 0.3), (33.4, 1.32, 0.826)].into_iter().flat_map(|q| [(q, Masses::Points), (q, Masses::Rods)]) {
             let jac = blocks(&model(10).with_masses(masses), q).unwrap();
-            let ev = dynamics::eigenvalues(&jac.dense()).unwrap();
+            let ev = stability::eigenvalues(&jac.dense()).unwrap();
             let outside = OutsideBound::new(&jac);
             for radius in [20.0, 50.0, 200.0, 1e4] {
                 let bound = outside.at(radius);
@@ -1074,7 +1076,7 @@ mod tests {
             for (l, t, c) in [(2.0, 14.14, 0.919), (33.4, 1.32, 0.826), (10.6, 16.14, 0.219), (11.7, 0.15, 0.649), (17.0, 0.3, 0.4), (21.0, 19.96, 0.153)] {
                 let p = m.chain.point(l, t, c).unwrap();
                 let jac = m.blocks_from(&m.equilibrium(&p).unwrap(), &p).unwrap();
-                let dense = dynamics::lambda_max(&jac.dense()).unwrap();
+                let dense = stability::lambda_max(&jac.dense()).unwrap();
                 let fast = lambda_max(&jac, &Search::default()).unwrap();
                 assert!((fast.lambda_max - dense).abs() <= 1e-6, "N = {links} at ({l}, {t}, {c}): {} vs dense {dense} ({} shifts)", fast.lambda_max, fast.shifts);
             }

@@ -177,7 +177,8 @@ pub fn converged_sweep(model: &LumpedModel, lbar: &[f64], tbar: &[f64], c: &[f64
 mod tests {
     use super::*;
     use crate::chain::Chain;
-    use crate::dynamics::{lambda_max, Air};
+    use crate::dynamics::Air;
+    use crate::stability::lambda_max;
     use crate::lumped::PAPER_STIFFNESS;
 
     #[test]

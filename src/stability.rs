@@ -1,0 +1,217 @@
+//! The stability of an equilibrium from its Jacobian (docs/model.md section 3): the choice
+//! of eigensolver, the dense eigenvalues, and the one place that computes `lambda_max`, the
+//! slowest mode and the lag by the chosen method. The structured method is
+//! [`crate::spectrum`].
+
+use crate::error::{Error, Result};
+use crate::jacobian::JacobianBlocks;
+use crate::spectrum::{self, Search};
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+
+/// How `lambda_max` is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Eigensolver {
+    /// All eigenvalues of the dense Jacobian ([`eigenvalues`]), `O(N^3)`.
+    Dense,
+    /// Shift-invert Arnoldi on the block-tridiagonal structure ([`crate::spectrum`]),
+    /// `O(N)`.
+    Structured,
+    /// Dense below [`STRUCTURED_FROM_LINKS`] links, structured from there (below, the
+    /// dense eigenvalues are the faster: `cargo bench --bench stability`), and mixed below
+    /// [`DENSE_EDGE_BELOW`] ([`Eigensolver::lambda_max`]).
+    Auto,
+}
+
+/// From how many links [`Eigensolver::Auto`] uses the structured eigensolver.
+pub const STRUCTURED_FROM_LINKS: usize = 20;
+
+/// Below how many links [`Eigensolver::Auto`] leaves configurations the origin's run does
+/// not settle to the dense eigenvalues (see [`Eigensolver::lambda_max`]). Over stable rod
+/// configurations at 20 links the dense eigenvalues take 2.3 ms and the structured search
+/// 3.8 ms; at 40 links, 16 ms against 6 ms (`cargo bench --bench convergence`).
+pub const DENSE_EDGE_BELOW: usize = 24;
+
+/// Relative error accepted in the slowest mode's rate where `lambda_max`'s run at the
+/// origin did not converge it and a run of its own must: the planner's gains need it to a
+/// few digits.
+const SLOWEST_TOLERANCE: f64 = 1e-10;
+
+/// What the planner's leg check needs of one equilibrium.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Modes {
+    /// Largest real part of the eigenvalues, 1/s.
+    pub lambda_max: f64,
+    /// The slowest mode's rate, the smallest `|lambda|`, 1/s.
+    pub slowest: f64,
+    /// The positions of `J^-1 (v, 0)` for the velocity `v` asked for: how far the chain
+    /// lags its moving equilibrium per unit speed; `None` where `J` is singular.
+    pub lag: Option<Vec<f64>>,
+}
+
+impl Eigensolver {
+    /// Whether this eigensolver works on the block structure at `links` links.
+    pub fn structured(self, links: usize) -> bool {
+        match self {
+            Eigensolver::Dense => false,
+            Eigensolver::Structured => true,
+            Eigensolver::Auto => links >= STRUCTURED_FROM_LINKS,
+        }
+    }
+
+    /// `lambda_max` of the Jacobian `jac` of a model of `links` links. Below
+    /// [`DENSE_EDGE_BELOW`] links [`Eigensolver::Auto`] tries the structured run at the
+    /// origin first where the configuration is statically unstable (as most unstable ones
+    /// are; that run then settles them), and leaves the rest to the dense eigenvalues,
+    /// faster there than the structured search of the spectrum's upper edge.
+    pub fn lambda_max(self, links: usize, jac: &JacobianBlocks) -> Result<f64> {
+        let search = Search::default();
+        if !self.structured(links) {
+            return lambda_max(&jac.dense());
+        }
+        if self == Eigensolver::Auto && links < DENSE_EDGE_BELOW {
+            if spectrum::static_index(jac) != Some(0) {
+                if let Some(r) = spectrum::certified_unstable(jac, &search)? {
+                    return Ok(r.lambda_max);
+                }
+            }
+            return lambda_max(&jac.dense());
+        }
+        Ok(spectrum::lambda_max(jac, &search)?.lambda_max)
+    }
+
+    /// `lambda_max`, the slowest mode and, for a velocity `v` of the nodes (`3 n`
+    /// entries), the lag, all by the same method.
+    pub fn modes(self, links: usize, jac: &JacobianBlocks, v: Option<&[f64]>) -> Result<Modes> {
+        if self.structured(links) {
+            let search = Search::default();
+            let lag = v.map(|v| spectrum::lag(jac, v)).transpose()?.flatten();
+            let rightmost = spectrum::lambda_max(jac, &search)?;
+            let slowest = match rightmost.slowest {
+                Some(rate) => rate,
+                None => spectrum::slowest(jac, &Search { tolerance: SLOWEST_TOLERANCE, ..search })?,
+            };
+            return Ok(Modes { lambda_max: rightmost.lambda_max, slowest, lag });
+        }
+        let dense = jac.dense();
+        let ev = eigenvalues(&dense)?;
+        let lag = v.and_then(|v| {
+            let rhs = Mat::from_fn(dense.nrows(), 1, |j, _| v.get(j).copied().unwrap_or(0.0));
+            let x = dense.partial_piv_lu().solve(&rhs).col_as_slice(0)[..v.len()].to_vec();
+            x.iter().all(|e| e.is_finite()).then_some(x)
+        });
+        let lambda_max = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+        Ok(Modes { lambda_max, slowest: ev.iter().map(|z| z.0.hypot(z.1)).fold(f64::INFINITY, f64::min), lag })
+    }
+}
+
+/// Balances `a` in place by a diagonal similarity of powers of 2 (Parlett & Reinsch,
+/// *Numer. Math.* 13, 1969; LAPACK's `dgebal` without permutations), so that each row and
+/// its column have comparable norms. The Jacobian's stiff links make its position-velocity
+/// blocks differ by ten orders of magnitude; unbalanced, the QR algorithm's round-off
+/// (about `eps |J|`, 1e-6 to 1e-5 1/s) swamps the air damping (1e-4 1/s) and moves
+/// `lambda_max` by up to 25% at 40 links; balanced, it is below 1e-9 1/s.
+fn balance(a: &mut Mat<f64>) {
+    let n = a.nrows();
+    for _ in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let (mut col, mut row) = (0.0f64, 0.0f64);
+            for j in (0..n).filter(|&j| j != i) {
+                col += a[(j, i)].abs();
+                row += a[(i, j)].abs();
+            }
+            if col == 0.0 || row == 0.0 {
+                continue;
+            }
+            let (total, mut f) = (col + row, 1.0f64);
+            while col < row / 2.0 {
+                col *= 2.0;
+                row /= 2.0;
+                f *= 2.0;
+            }
+            while col >= row * 2.0 {
+                col /= 2.0;
+                row *= 2.0;
+                f /= 2.0;
+            }
+            if col + row < 0.95 * total {
+                converged = false;
+                for j in 0..n {
+                    a[(i, j)] /= f;
+                    a[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+}
+
+/// Eigenvalues of a real square matrix, as `(re, im)` pairs: balanced, then faer's dense
+/// Hessenberg-QR algorithm.
+pub fn eigenvalues(jac: &Mat<f64>) -> Result<Vec<(f64, f64)>> {
+    let mut a = jac.clone();
+    balance(&mut a);
+    let ev = a.eigenvalues().map_err(|e| Error::NotConverged(format!("eigenvalues: {e:?}")))?;
+    Ok(ev.into_iter().map(|z| (z.re, z.im)).collect())
+}
+
+/// The largest real part of the eigenvalues, `lambda_max`.
+pub fn lambda_max(jac: &Mat<f64>) -> Result<f64> {
+    let ev = eigenvalues(jac)?;
+    let max = ev.iter().map(|z| z.0).fold(f64::NEG_INFINITY, f64::max);
+    if max.is_finite() {
+        Ok(max)
+    } else {
+        Err(Error::NotConverged("eigenvalues are not finite".into()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::Chain;
+    use crate::dynamics::{Air, LumpedModel};
+    use crate::lumped::Masses;
+
+    fn model(links: usize, air: Option<Air>) -> LumpedModel {
+        LumpedModel::new(Chain::default(), links, crate::lumped::PAPER_STIFFNESS, air).unwrap()
+    }
+
+    #[test]
+    fn auto_agrees_with_the_dense_eigenvalues_where_it_mixes_the_solvers() {
+        for masses in [Masses::Points, Masses::Rods] {
+            let auto = model(20, Some(Air::default())).with_masses(masses);
+            assert!(auto.links < DENSE_EDGE_BELOW && auto.structured());
+            let mut verdicts = [0; 2];
+            for (l, t, c) in [(3.0, 2.0, 0.3), (17.0, 0.3, 0.4), (31.33, 5.37, 0.693), (12.0, 0.42, 0.15), (35.0, 2.78, 0.693), (5.0, 1.0, 0.3)] {
+                let p = auto.chain.point(l, t, c).unwrap();
+                let jac = auto.blocks_from(&auto.equilibrium(&p).unwrap(), &p).unwrap();
+                let (fast, dense) = (auto.lambda_max(&jac).unwrap(), lambda_max(&jac.dense()).unwrap());
+                assert!((fast - dense).abs() < 1e-6 * (1.0 + dense.abs()), "{masses:?} ({l}, {t}, {c}): {fast} against {dense}");
+                verdicts[usize::from(dense > 1e-6)] += 1;
+            }
+            assert!(verdicts[0] > 0 && verdicts[1] > 0, "{verdicts:?}");
+        }
+    }
+
+    #[test]
+    fn balancing_makes_lambda_max_exact_to_round_off() {
+        // Without air a stable spectrum is on the imaginary axis: lambda_max is the round-off.
+        for links in [10, 20, 40] {
+            let m = model(links, None);
+            let jac = m.equilibrium_jacobian(&m.chain.point(3.0, 2.0, 0.3).unwrap()).unwrap();
+            let lm = lambda_max(&jac).unwrap();
+            assert!(lm.abs() < 1e-9, "N = {links}: lambda_max {lm}");
+        }
+        // A similarity by an arbitrary diagonal does not move the eigenvalues.
+        let m = model(20, Some(Air::default()));
+        let jac = m.equilibrium_jacobian(&m.chain.point(3.0, 2.0, 0.3).unwrap()).unwrap();
+        let d = |i: usize| 10f64.powi((i % 7) as i32 - 3);
+        let skewed = Mat::from_fn(jac.nrows(), jac.ncols(), |i, j| jac[(i, j)] * d(i) / d(j));
+        let (a, b) = (lambda_max(&jac).unwrap(), lambda_max(&skewed).unwrap());
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+}
