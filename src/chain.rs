@@ -46,6 +46,23 @@ pub struct Controls {
     pub max_tension: f64,
 }
 
+impl Controls {
+    /// The names of the real columns of the forward map, as Python sees them.
+    pub const FLOATS: [&'static str; 5] = ["r", "omega", "h", "T", "max_tension"];
+    /// The names of its integer columns.
+    pub const COUNTS: [&'static str; 2] = ["crossings", "lobes"];
+
+    /// The real columns, in the order of [`Controls::FLOATS`].
+    pub fn floats(&self) -> [f64; 5] {
+        [self.r, self.omega, self.h, self.t, self.max_tension]
+    }
+
+    /// The integer columns, in the order of [`Controls::COUNTS`].
+    pub fn counts(&self) -> [u32; 2] {
+        [self.crossings, self.lobes]
+    }
+}
+
 impl Chain {
     /// A checked chain.
     pub fn new(length: f64, density: f64, diameter: f64, g: f64, fixed_end: FixedEnd) -> Result<Self> {
@@ -95,6 +112,16 @@ impl Chain {
             lobes: s.lobes,
             max_tension: s.max_tension * fs,
         }
+    }
+
+    /// The controls at `p` and its shape sampled at `n_points` equally spaced arclengths,
+    /// in SI units: arclength, signed radius and height (m), tension (N).
+    pub fn configuration(&self, p: &Point, n_points: usize, tol: &Tolerance) -> Result<(Controls, shape::Profile)> {
+        let prof = shape::profile(self.fixed_end, p, n_points, tol)?;
+        let (ls, fs) = (self.length_scale(p.lbar), self.force_scale(p.lbar));
+        let scaled = |v: &[f64], k: f64| v.iter().map(|x| x * k).collect();
+        let si = shape::Profile { summary: prof.summary, s: scaled(&prof.s, ls), rho: scaled(&prof.rho, ls), z: scaled(&prof.z, ls), tension: scaled(&prof.tension, fs) };
+        Ok((self.controls(p, &prof.summary), si))
     }
 
     /// The forward map at one point.

@@ -15,6 +15,7 @@
 
 use crate::chain::Chain;
 use crate::error::{check_open, Error, Result};
+use crate::names::Named;
 use crate::ode::Tolerance;
 use crate::shape::{sensitivity, Point, Sensitivity};
 
@@ -29,6 +30,11 @@ pub enum Outcome {
     LeftCube,
 }
 
+impl Named for Outcome {
+    const PARAMETER: &'static str = "outcome";
+    const NAMES: &'static [(&'static str, Self)] = &[("reached", Outcome::Reached), ("fold", Outcome::Fold), ("left the cube", Outcome::LeftCube)];
+}
+
 /// Step-size limits of the continuation (in units of the path parameter) and the cube's
 /// upper edge in `Tbar`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,10 +47,20 @@ pub struct Options {
     pub tbar_max: f64,
 }
 
+/// The shortest step against the longest: shorter, the branch has turned back or left the cube.
+pub const MIN_STEP: f64 = 1e-7;
+
+impl Options {
+    /// Steps of at most `max_step` and at least [`MIN_STEP`] of it; the cube up to `tbar_max`.
+    pub fn new(max_step: f64, tbar_max: f64) -> Self {
+        Options { max_step, min_step: MIN_STEP * max_step, tbar_max }
+    }
+}
+
 impl Default for Options {
     /// Steps of at most 1/50 of a path segment; the paper's cube, `Tbar < 21`.
     fn default() -> Self {
-        Options { max_step: 0.02, min_step: 1e-7, tbar_max: 21.0 }
+        Options::new(0.02, 21.0)
     }
 }
 

@@ -105,6 +105,13 @@ impl Drive {
         Drive { t: vec![0.0, duration], r: vec![r; 2], r_dot: z.clone(), theta: vec![0.0, omega * duration], omega: vec![omega; 2], h: vec![h; 2], h_dot: z, offsets: None }
     }
 
+    /// The top's motion at each of `times`, the drive checked first.
+    pub fn sample(&self, times: &[f64]) -> Result<Vec<TopMotion>> {
+        self.check()?;
+        let (mut k, mut ko) = (0, 0);
+        Ok(times.iter().map(|&t| self.at(t, &mut k, &mut ko)).collect())
+    }
+
     pub(crate) fn check(&self) -> Result<()> {
         let n = self.t.len();
         let columns = [&self.t, &self.r, &self.r_dot, &self.theta, &self.omega, &self.h, &self.h_dot];

@@ -383,6 +383,11 @@ impl LumpedModel {
         }
     }
 
+    /// How far `state` is from an equilibrium: the largest node acceleration over `g`.
+    pub fn residual(&self, omega: f64, state: &State, tensions: &[f64]) -> f64 {
+        self.accelerations(omega, state, tensions).iter().map(|a| a.norm()).fold(0.0, f64::max) / self.chain.g
+    }
+
     /// The exact equilibrium with air at a cube point: the interior nodes where the
     /// accelerations vanish, by Newton's method from the drag-free equilibrium (whose top
     /// node, held by the robot, stays where it is). Returns the state and the link

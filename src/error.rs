@@ -14,6 +14,15 @@ pub enum Error {
         /// The allowed range, written for a person, e.g. `"(0, 1)"`.
         allowed: String,
     },
+    /// A choice given by a name that is not one of its names.
+    UnknownName {
+        /// The parameter's name.
+        name: &'static str,
+        /// The name given.
+        value: String,
+        /// The names it may take.
+        allowed: Vec<&'static str>,
+    },
     /// A numerical method gave up; the message says which and where.
     NotConverged(String),
 }
@@ -27,6 +36,7 @@ impl fmt::Display for Error {
             Error::InvalidParameter { name, value, allowed } => {
                 write!(f, "{name} = {value} is outside its allowed range {allowed}")
             }
+            Error::UnknownName { name, value, allowed } => write!(f, "{name} = '{value}' is not one of '{}'", allowed.join("', '")),
             Error::NotConverged(what) => write!(f, "did not converge: {what}"),
         }
     }
@@ -41,6 +51,7 @@ impl Error {
             Error::InvalidParameter { name, value, allowed } => {
                 Error::InvalidParameter { name, value, allowed: format!("{allowed} (at element {i})") }
             }
+            Error::UnknownName { .. } => self,
             Error::NotConverged(m) => Error::NotConverged(format!("{m} (at element {i})")),
         }
     }

@@ -13,6 +13,7 @@
 //! the residual is at the integration's noise level, polished with a tighter integration,
 //! and deduplicated.
 
+use crate::chain::Chain;
 use crate::error::{check_count, check_open, Result};
 use crate::grid::{arcsine, c_range, geometric, tbar_range};
 use crate::ode::Tolerance;
@@ -194,6 +195,16 @@ impl Problem {
         }
         Ok((self.norm(&r) <= accept(&self.tol)).then_some((x.exp(), y.sin())))
     }
+}
+
+/// [`solve_controls`] in the robot's terms: every configuration in the search box that the
+/// controls `(r, omega, h)` (m, rad/s, m; `r` signed) produce.
+pub fn configurations(chain: &Chain, r: f64, omega: f64, h: f64, search: &Search, tol: &Tolerance) -> Result<Vec<Point>> {
+    let lbar = chain.lbar(omega)?;
+    check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)?;
+    check_open("h", h, f64::NEG_INFINITY, f64::INFINITY)?;
+    let ls = chain.length_scale(lbar);
+    solve_controls(chain.fixed_end, lbar, r / ls, h / ls, search, tol)
 }
 
 /// Every `(Tbar, c)` in the search box with `|rho_bar(Lbar)| = |rho|` and

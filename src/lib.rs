@@ -27,6 +27,7 @@ pub mod inverse;
 pub mod jacobian;
 pub mod legs;
 pub mod lumped;
+pub mod names;
 pub mod rods;
 pub mod saddle;
 pub mod ode;

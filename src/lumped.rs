@@ -9,6 +9,7 @@
 //! digits).
 
 use crate::chain::Chain;
+use crate::names::Named;
 use crate::error::{check_count, check_open, Error, Result};
 use crate::shape::Point;
 use nalgebra::{Matrix3, Vector3};
@@ -30,6 +31,11 @@ pub enum Masses {
     /// nodes. Held at the robot's controls, its verdicts settle in links a little sooner
     /// than the point masses' (docs/stability.md).
     Rods,
+}
+
+impl Named for Masses {
+    const PARAMETER: &'static str = "mass";
+    const NAMES: &'static [(&'static str, Self)] = &[("points", Masses::Points), ("rods", Masses::Rods)];
 }
 
 impl Masses {

@@ -6,6 +6,7 @@
 //! and the dimensionless tension is `q`. This module knows nothing of metres or seconds;
 //! [`crate::chain`] converts.
 
+use crate::names::Named;
 use crate::error::{check_open, Error, Result};
 use crate::ode::{integrate, Step, Tolerance};
 use nalgebra::{SVector, Vector3};
@@ -17,6 +18,11 @@ pub enum FixedEnd {
     Bottom,
     /// Top end fixed (yarn guide), gravity pulls away from it: ring spinning.
     Top,
+}
+
+impl Named for FixedEnd {
+    const PARAMETER: &'static str = "fixed_end";
+    const NAMES: &'static [(&'static str, Self)] = &[("bottom", FixedEnd::Bottom), ("top", FixedEnd::Top)];
 }
 
 impl FixedEnd {

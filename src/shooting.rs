@@ -7,6 +7,7 @@
 //! method safeguarded by bisection (`rtsafe`, Press et al., *Numerical Recipes*, 9.4),
 //! which cannot leave its bracket.
 
+use crate::chain::Chain;
 use crate::error::{check_count, check_open, Error, Result};
 use crate::grid::{geometric, tbar_range};
 use crate::ode::Tolerance;
@@ -92,6 +93,15 @@ where
         }
     }
     Ok(0.5 * (a + b))
+}
+
+/// [`shoot`] in the robot's terms: every `Tbar` whose shape at rotation speed `omega`
+/// (rad/s) and bottom slope `c` has its top at signed radius `r` (m); with the `Lbar` of
+/// `omega`.
+pub fn shoot_controls(chain: &Chain, r: f64, omega: f64, c: f64, scan: &Scan, tol: &Tolerance) -> Result<(f64, Vec<f64>)> {
+    let lbar = chain.lbar(omega)?;
+    let target = check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)? / chain.length_scale(lbar);
+    Ok((lbar, shoot(chain.fixed_end, lbar, target, c, scan, tol)?))
 }
 
 /// Every `Tbar` in the scan range with `rho_bar(Lbar; Tbar, c) = target`, ascending.

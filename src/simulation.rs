@@ -6,6 +6,7 @@
 use crate::dopri5::{hermite, integrate, Control};
 pub use crate::drive::{Drive, Offsets, TopMotion};
 use crate::dynamics::{air_drag, LumpedModel};
+use crate::names::Named;
 use crate::error::{check_open, Error, Result};
 use crate::rods::Rods;
 use nalgebra::Vector3;
@@ -38,6 +39,11 @@ pub enum LinkModel {
     /// Point masses at the nodes joined by the model's stiff springs, velocity Verlet at a
     /// fixed step under the springs' stability limit.
     Springs,
+}
+
+impl Named for LinkModel {
+    const PARAMETER: &'static str = "link_model";
+    const NAMES: &'static [(&'static str, Self)] = &[("rods", LinkModel::Rods), ("springs", LinkModel::Springs)];
 }
 
 /// How a simulation integrates and what it records.

@@ -3,6 +3,7 @@
 //! slowest mode and the lag by the chosen method. The structured method is
 //! [`crate::spectrum`].
 
+use crate::names::Named;
 use crate::error::{Error, Result};
 use crate::jacobian::JacobianBlocks;
 use crate::spectrum::{self, Search};
@@ -21,6 +22,11 @@ pub enum Eigensolver {
     /// dense eigenvalues are the faster: `cargo bench --bench stability`), and mixed below
     /// [`DENSE_EDGE_BELOW`] ([`Eigensolver::lambda_max`]).
     Auto,
+}
+
+impl Named for Eigensolver {
+    const PARAMETER: &'static str = "eigensolver";
+    const NAMES: &'static [(&'static str, Self)] = &[("auto", Eigensolver::Auto), ("dense", Eigensolver::Dense), ("structured", Eigensolver::Structured)];
 }
 
 /// From how many links [`Eigensolver::Auto`] uses the structured eigensolver.

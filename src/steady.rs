@@ -12,6 +12,7 @@
 
 use crate::dynamics::{LumpedModel, State};
 use crate::error::Result;
+use rayon::prelude::*;
 use crate::lumped::with_top;
 use crate::rods::Rods;
 use crate::shape::Point;
@@ -27,6 +28,17 @@ pub fn rods(model: &LumpedModel, p: &Point, r: f64, h: f64) -> Result<(Vec<Vecto
     let guess = stiff.steady_shape_with_top(p, r, h)?;
     let rods = Rods::new(model);
     rods.steady(model.chain.omega(p.lbar), &guess, &mut rods.work())
+}
+
+/// The steady shapes of the configurations `points` moved so that the lumped top is at
+/// `tops` (signed `r`, `h`), in parallel: the rod chain's with `rods`, else the springs'.
+pub fn shapes(model: &LumpedModel, points: &[Point], tops: &[[f64; 2]], rods: bool) -> Result<Vec<Vec<Vector3<f64>>>> {
+    points
+        .par_iter()
+        .zip(tops)
+        .enumerate()
+        .map(|(i, (p, &[r, h]))| if rods { self::rods(model, p, r, h).map(|s| s.0) } else { springs(model, p, r, h) }.map_err(|e| e.at_element(i)))
+        .collect()
 }
 
 /// The springs' steady shape (node positions, m) near `p` with the top at signed radius

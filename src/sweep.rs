@@ -33,6 +33,23 @@ pub struct Record {
     pub max_tension: f64,
 }
 
+impl Record {
+    /// The names of the record's real columns, as the atlas stores them.
+    pub const FLOATS: [&'static str; 8] = ["lambda_max", "r", "h", "r_discrete", "h_discrete", "omega", "T", "max_tension"];
+    /// The names of its integer columns.
+    pub const COUNTS: [&'static str; 2] = ["crossings", "lobes"];
+
+    /// The real columns, in the order of [`Record::FLOATS`].
+    pub fn floats(&self) -> [f64; 8] {
+        [self.lambda_max, self.r, self.h, self.r_discrete, self.h_discrete, self.omega, self.t, self.max_tension]
+    }
+
+    /// The integer columns, in the order of [`Record::COUNTS`].
+    pub fn counts(&self) -> [u32; 2] {
+        [self.crossings, self.lobes]
+    }
+}
+
 /// The record of one cube point, its lumped equilibrium that of the cube point itself.
 pub fn record(model: &LumpedModel, p: &Point, tol: &Tolerance) -> Result<Record> {
     let q = model.chain.forward(p, tol)?;
@@ -116,6 +133,9 @@ impl Convergence {
         verdict && (fine - coarse).abs() <= self.lambda_atol.max(self.lambda_rtol * fine.abs())
     }
 }
+
+/// The names of a converged record's own columns, beside the [`Record`]'s.
+pub const CONVERGED_FIELDS: [&str; 2] = ["links", "converged"];
 
 /// A record with enough links.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,87 @@
+//! The extension module `rotchain._core`: thin bindings that the Python package wraps
+//! (`chain`, `lumped`), how errors cross (`errors`), and the conversions (`convert`).
+//!
+//! Every entry point releases the GIL while Rust computes, turns the crate's errors into
+//! `ValueError` (bad input) or `rotchain.ConvergenceError` (a solver gave up), and catches
+//! panics so that none crosses into Python. Arrays come back as numpy arrays that own the
+//! Rust buffers (no copy). The module also exports the core's vocabulary (the names of
+//! every choice and record field) and the paper's constants, which Python reads instead of
+//! writing them again.
+
+mod chain;
+mod convert;
+mod errors;
+mod lumped;
+
+use crate::chain::{Chain, Controls};
+use crate::continuation::{Outcome, MIN_STEP};
+use crate::dynamics::Air;
+use crate::lumped::{Masses, PAPER_STIFFNESS};
+use crate::names::Named;
+use crate::shape::FixedEnd;
+use crate::simulation::LinkModel;
+use crate::stability::{Eigensolver, STRUCTURED_FROM_LINKS};
+use crate::sweep::{Record, CONVERGED_FIELDS};
+use convert::{drive_of, rows3_array};
+use errors::{compute, ConvergenceError, MAX_THREADS};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+/// The top's motion along the drive `(t, r, r_dot, theta, omega, h, h_dot)` at `times`:
+/// positions and velocities `(n, 3)` and the drive's angle, as the simulations see it.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn top_motion<'py>(py: Python<'py>, drive: [PyReadonlyArray1<'py, f64>; 7], times: PyReadonlyArray1<'py, f64>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let (drive, times) = (drive_of(&drive)?, times.as_slice()?.to_vec());
+    let motion = compute(py, || drive.sample(&times))?;
+    let positions: Vec<_> = motion.iter().map(|m| m.position).collect();
+    let velocities: Vec<_> = motion.iter().map(|m| m.velocity).collect();
+    let theta: Vec<f64> = motion.iter().map(|m| m.theta).collect();
+    Ok((rows3_array(py, &positions)?, rows3_array(py, &velocities)?, theta.into_pyarray(py)))
+}
+
+/// A tuple of names.
+fn names<'py>(py: Python<'py>, names: &[&str]) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, names)
+}
+
+/// The vocabulary and constants: names of choices and fields, the paper's chain, air and
+/// link stiffness, and the continuation's and threads' limits.
+fn vocabulary(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("OUTCOMES", names(py, &Outcome::names())?)?;
+    m.add("EIGENSOLVERS", names(py, &Eigensolver::names())?)?;
+    m.add("MASSES", names(py, &Masses::names())?)?;
+    m.add("LINK_MODELS", names(py, &LinkModel::names())?)?;
+    m.add("FIXED_ENDS", names(py, &FixedEnd::names())?)?;
+    m.add("RECORD_FIELDS", names(py, &[&Record::FLOATS[..], &Record::COUNTS[..]].concat())?)?;
+    m.add("CONVERGED_FIELDS", names(py, &CONVERGED_FIELDS)?)?;
+    m.add("FORWARD_FIELDS", names(py, &[&Controls::FLOATS[..], &Controls::COUNTS[..]].concat())?)?;
+    m.add("PAPER_STIFFNESS", PAPER_STIFFNESS)?;
+    let (chain, air) = (Chain::default(), Air::default());
+    let paper = PyDict::new(py);
+    for (k, v) in [("length", chain.length), ("density", chain.density), ("diameter", chain.diameter), ("g", chain.g)] {
+        paper.set_item(k, v)?;
+    }
+    m.add("PAPER_CHAIN", paper)?;
+    let still = PyDict::new(py);
+    for (k, v) in [("density", air.density), ("c_f", air.c_f), ("c_n", air.c_n)] {
+        still.set_item(k, v)?;
+    }
+    m.add("PAPER_AIR", still)?;
+    m.add("MIN_STEP", MIN_STEP)?;
+    m.add("STRUCTURED_FROM_LINKS", STRUCTURED_FROM_LINKS)?;
+    m.add("MAX_THREADS", MAX_THREADS)?;
+    Ok(())
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(top_motion, m)?)?;
+    m.add_class::<chain::PyChain>()?;
+    m.add_class::<lumped::PyLumpedModel>()?;
+    m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    vocabulary(m)
+}
