@@ -156,17 +156,7 @@ fn solve(s: &Sensitivity, v: [f64; 2]) -> [f64; 2] {
 /// Follows the branch through `start` along the control path from the start's controls
 /// through `waypoints` (each `(r, omega, h)` in m, rad/s, m; `r` signed).
 pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Options, tol: &Tolerance) -> Result<Branch> {
-    if waypoints.is_empty() {
-        return Err(Error::InvalidParameter { name: "waypoints", value: 0.0, allowed: "at least one waypoint".into() });
-    }
-    for w in waypoints {
-        check_open("r", w[0], f64::NEG_INFINITY, f64::INFINITY)?;
-        check_open("omega", w[1], 0.0, f64::INFINITY)?;
-        check_open("h", w[2], f64::NEG_INFINITY, f64::INFINITY)?;
-    }
-    check_open("max_step", options.max_step, 0.0, 1.0 + 1e-12)?;
-    check_open("min_step", options.min_step, 0.0, options.max_step)?;
-    check_open("Tbar_max", options.tbar_max, start.tbar, f64::INFINITY)?;
+    check_path(start, waypoints, options)?;
     let q = chain.forward(start, tol)?;
     let mut controls = vec![[q.r, q.omega, q.h]];
     controls.extend_from_slice(waypoints);
@@ -216,6 +206,22 @@ pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Op
         }
     }
     Ok(branch)
+}
+
+/// Checks the waypoints (rows `(r, omega, h)`, at least one) and the step options.
+fn check_path(start: &Point, waypoints: &[[f64; 3]], options: &Options) -> Result<()> {
+    if waypoints.is_empty() {
+        return Err(Error::InvalidParameter { name: "waypoints", value: 0.0, allowed: "at least one waypoint".into() });
+    }
+    for w in waypoints {
+        check_open("r", w[0], f64::NEG_INFINITY, f64::INFINITY)?;
+        check_open("omega", w[1], 0.0, f64::INFINITY)?;
+        check_open("h", w[2], f64::NEG_INFINITY, f64::INFINITY)?;
+    }
+    check_open("max_step", options.max_step, 0.0, 1.0 + 1e-12)?;
+    check_open("min_step", options.min_step, 0.0, options.max_step)?;
+    check_open("Tbar_max", options.tbar_max, start.tbar, f64::INFINITY)?;
+    Ok(())
 }
 
 enum Corrected {

@@ -73,6 +73,36 @@ fn winding(r: [[f64; 2]; 4]) -> i32 {
     (turn / (2.0 * std::f64::consts::PI)).round() as i32
 }
 
+/// Powell's dogleg step for the residual `r` with Jacobian `j` in a trust region of radius
+/// `delta`: the Newton step if it fits, else the way from the Cauchy point towards it that
+/// reaches the edge; `None` where the gradient vanishes or is not finite.
+fn dogleg(j: &[[f64; 2]; 2], r: &[f64; 2], delta: f64) -> Option<[f64; 2]> {
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    let g = [j[0][0] * r[0] + j[1][0] * r[1], j[0][1] * r[0] + j[1][1] * r[1]];
+    let jg = [j[0][0] * g[0] + j[0][1] * g[1], j[1][0] * g[0] + j[1][1] * g[1]];
+    let gn = g[0].hypot(g[1]);
+    let jgn2 = jg[0] * jg[0] + jg[1] * jg[1];
+    if gn == 0.0 || jgn2 == 0.0 || !gn.is_finite() {
+        return None;
+    }
+    let cauchy = [-g[0] * gn * gn / jgn2, -g[1] * gn * gn / jgn2];
+    let newton = (det != 0.0 && det.is_finite()).then(|| [-(j[1][1] * r[0] - j[0][1] * r[1]) / det, -(-j[1][0] * r[0] + j[0][0] * r[1]) / det]);
+    let len = |p: [f64; 2]| p[0].hypot(p[1]);
+    Some(match newton {
+        Some(pn) if len(pn) <= delta => pn,
+        _ if len(cauchy) >= delta => [-g[0] / gn * delta, -g[1] / gn * delta],
+        Some(pn) => {
+            // The point on the segment from the Cauchy point to the Newton point at
+            // distance delta.
+            let d = [pn[0] - cauchy[0], pn[1] - cauchy[1]];
+            let (a2, b2, c2) = (d[0] * d[0] + d[1] * d[1], 2.0 * (cauchy[0] * d[0] + cauchy[1] * d[1]), len(cauchy).powi(2) - delta * delta);
+            let tau = (-b2 + (b2 * b2 - 4.0 * a2 * c2).max(0.0).sqrt()) / (2.0 * a2);
+            [cauchy[0] + tau * d[0], cauchy[1] + tau * d[1]]
+        }
+        None => cauchy,
+    })
+}
+
 struct Problem {
     fixed_end: FixedEnd,
     lbar: f64,
@@ -133,37 +163,10 @@ impl Problem {
         let mut r = self.residual(&s, sign);
         let mut delta = radius;
         for _ in 0..200 {
-            let tt = x.exp();
             // Jacobian in the scaled variables.
-            let j = [[s.drho_dtbar * tt, s.drho_dc * y.cos()], [s.dz_dtbar * tt, s.dz_dc * y.cos()]];
-            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-            let g = [j[0][0] * r[0] + j[1][0] * r[1], j[0][1] * r[0] + j[1][1] * r[1]];
-            let jg = [j[0][0] * g[0] + j[0][1] * g[1], j[1][0] * g[0] + j[1][1] * g[1]];
-            let gn = g[0].hypot(g[1]);
-            let jgn2 = jg[0] * jg[0] + jg[1] * jg[1];
-            if gn == 0.0 || jgn2 == 0.0 || !gn.is_finite() {
-                break;
-            }
-            let cauchy = [-g[0] * gn * gn / jgn2, -g[1] * gn * gn / jgn2];
-            let newton = if det != 0.0 && det.is_finite() {
-                Some([-(j[1][1] * r[0] - j[0][1] * r[1]) / det, -(-j[1][0] * r[0] + j[0][0] * r[1]) / det])
-            } else {
-                None
-            };
+            let j = [[s.drho_dtbar * x.exp(), s.drho_dc * y.cos()], [s.dz_dtbar * x.exp(), s.dz_dc * y.cos()]];
+            let Some(step) = dogleg(&j, &r, delta) else { break };
             let len = |p: [f64; 2]| p[0].hypot(p[1]);
-            let step = match newton {
-                Some(pn) if len(pn) <= delta => pn,
-                _ if len(cauchy) >= delta => [-g[0] / gn * delta, -g[1] / gn * delta],
-                Some(pn) => {
-                    // The point on the segment from the Cauchy point to the Newton point at
-                    // distance delta.
-                    let d = [pn[0] - cauchy[0], pn[1] - cauchy[1]];
-                    let (a2, b2, c2) = (d[0] * d[0] + d[1] * d[1], 2.0 * (cauchy[0] * d[0] + cauchy[1] * d[1]), len(cauchy).powi(2) - delta * delta);
-                    let tau = (-b2 + (b2 * b2 - 4.0 * a2 * c2).max(0.0).sqrt()) / (2.0 * a2);
-                    [cauchy[0] + tau * d[0], cauchy[1] + tau * d[1]]
-                }
-                None => cauchy,
-            };
             let (tn, cn) = ((x + step[0]).exp(), (y + step[1]).sin());
             let on_leash = tn > leash.0 .0 && tn < leash.0 .1 && cn > leash.1 .0 && cn < leash.1 .1 && y + step[1] < std::f64::consts::FRAC_PI_2;
             if !on_leash {
@@ -195,6 +198,54 @@ impl Problem {
         }
         Ok((self.norm(&r) <= accept(&self.tol)).then_some((x.exp(), y.sin())))
     }
+}
+
+/// A cell of the grid that may hold a root: its corner `(i, j)`, the sign of `r`, its
+/// winding number, and the box Newton's method is kept in.
+type Cell = (usize, usize, f64, i32, Leash);
+
+/// The cells where the residual's bounds from the corners' values and slopes bracket zero,
+/// with their winding number: a cell of winding +-1 holds one simple root (odd number);
+/// winding 0 with a root means a pair (near a fold).
+fn candidate_cells(pb: &Problem, ts: &[f64], cs: &[f64], nodes: &[Sensitivity], signs: &[f64]) -> Vec<Cell> {
+    let node = |i: usize, j: usize| &nodes[i * cs.len() + j];
+    let mut cells = Vec::new();
+    for &sign in signs {
+        for i in 0..ts.len() - 1 {
+            for j in 0..cs.len() - 1 {
+                let (dt, dc) = (ts[i + 1] - ts[i], cs[j + 1] - cs[j]);
+                let corners = [node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)];
+                let brackets = (0..2).all(|k| {
+                    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                    for s in corners {
+                        let v = pb.residual(s, sign)[k];
+                        let slope = if k == 0 { s.drho_dtbar.abs() * dt + s.drho_dc.abs() * dc } else { s.dz_dtbar.abs() * dt + s.dz_dc.abs() * dc };
+                        lo = lo.min(v - 0.5 * slope);
+                        hi = hi.max(v + 0.5 * slope);
+                    }
+                    lo <= 0.0 && hi >= 0.0
+                });
+                if brackets {
+                    let w = winding(corners.map(|s| pb.residual(s, sign)));
+                    let leash = ((ts[i.saturating_sub(1)], ts[(i + 2).min(ts.len() - 1)]), (cs[j.saturating_sub(1)], cs[(j + 2).min(cs.len() - 1)]));
+                    cells.push((i, j, sign, w, leash));
+                }
+            }
+        }
+    }
+    cells
+}
+
+/// The distinct roots among `found` inside the box, polished to a tighter tolerance.
+fn polished(pb: &Problem, found: Vec<(f64, f64, f64)>, box_t: (f64, f64), box_c: (f64, f64)) -> Result<Vec<(f64, f64, f64)>> {
+    let inside = |&(t, c, _): &(f64, f64, f64)| t >= box_t.0 && t <= box_t.1 && c >= box_c.0 && c <= box_c.1;
+    let roots = pb.distinct(found.into_iter().filter(inside).collect())?;
+    let fine = Problem { tol: polish_tolerance(&pb.tol), ..*pb };
+    let polished: Vec<Option<(f64, f64, f64)>> = roots
+        .par_iter()
+        .map(|&(t, c, sign)| Ok(fine.solve(t, c, sign, (fine.box_t, fine.box_c), 1e-6)?.map(|(t, c)| (t, c, sign))))
+        .collect::<Result<_>>()?;
+    fine.distinct(polished.into_iter().flatten().filter(inside).collect())
 }
 
 /// [`solve_controls`] in the robot's terms: every configuration in the search box that the
@@ -234,35 +285,8 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
         .collect::<Result<_>>()?;
     // Initial trust radius: half a grid cell in the scaled variables.
     let cell = 0.5 * ((box_t.1 / box_t.0).ln() / (ts.len() - 1) as f64).min((box_c.1.asin() - box_c.0.asin()) / (cs.len() - 1) as f64);
-    let node = |i: usize, j: usize| &nodes[i * cs.len() + j];
     let signs: &[f64] = if rho == 0.0 { &[1.0] } else { &[1.0, -1.0] };
-    // Candidate cells, with their winding number: a cell of winding +-1 holds one simple
-    // root (odd number); winding 0 with a root means a pair (near a fold), so such cells
-    // get four more starts once the first one has found a root.
-    let mut cells = Vec::new();
-    for &sign in signs {
-        for i in 0..ts.len() - 1 {
-            for j in 0..cs.len() - 1 {
-                let (dt, dc) = (ts[i + 1] - ts[i], cs[j + 1] - cs[j]);
-                let corners = [node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)];
-                let brackets = (0..2).all(|k| {
-                    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                    for s in corners {
-                        let v = pb.residual(s, sign)[k];
-                        let slope = if k == 0 { s.drho_dtbar.abs() * dt + s.drho_dc.abs() * dc } else { s.dz_dtbar.abs() * dt + s.dz_dc.abs() * dc };
-                        lo = lo.min(v - 0.5 * slope);
-                        hi = hi.max(v + 0.5 * slope);
-                    }
-                    lo <= 0.0 && hi >= 0.0
-                });
-                if brackets {
-                    let w = winding(corners.map(|s| pb.residual(s, sign)));
-                    let leash = ((ts[i.saturating_sub(1)], ts[(i + 2).min(ts.len() - 1)]), (cs[j.saturating_sub(1)], cs[(j + 2).min(cs.len() - 1)]));
-                    cells.push((i, j, sign, w, leash));
-                }
-            }
-        }
-    }
+    let cells = candidate_cells(&pb, &ts, &cs, &nodes, signs);
     let start = |i: usize, j: usize, ft: f64, fc: f64| (ts[i] + ft * (ts[i + 1] - ts[i]), cs[j] + fc * (cs[j + 1] - cs[j]));
     let first: Vec<Option<(f64, f64, f64)>> = cells
         .par_iter()
@@ -271,6 +295,7 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
             Ok(pb.solve(t, c, sign, leash, cell)?.map(|(t, c)| (t, c, sign)))
         })
         .collect::<Result<_>>()?;
+    // A cell of winding 0 where a root was found holds a pair: four more starts there.
     let twins: Vec<(f64, f64, f64, Leash)> = cells
         .iter()
         .zip(&first)
@@ -287,14 +312,7 @@ pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: 
         .map(|&(t, c, sign, leash)| Ok(pb.solve(t, c, sign, leash, cell)?.map(|(t, c)| (t, c, sign))))
         .collect::<Result<_>>()?;
     let found: Vec<(f64, f64, f64)> = first.into_iter().chain(second).flatten().collect();
-    let inside = |&(t, c, _): &(f64, f64, f64)| t >= box_t.0 && t <= box_t.1 && c >= box_c.0 && c <= box_c.1;
-    let roots = pb.distinct(found.into_iter().filter(inside).collect())?;
-    let fine = Problem { tol: polish_tolerance(tol), ..pb };
-    let polished: Vec<Option<(f64, f64, f64)>> = roots
-        .par_iter()
-        .map(|&(t, c, sign)| Ok(fine.solve(t, c, sign, (fine.box_t, fine.box_c), 1e-6)?.map(|(t, c)| (t, c, sign))))
-        .collect::<Result<_>>()?;
-    let roots = fine.distinct(polished.into_iter().flatten().filter(inside).collect())?;
+    let roots = polished(&pb, found, box_t, box_c)?;
     roots.into_iter().map(|(t, c, _)| Point::new(lbar, t, c, fixed_end)).collect()
 }
 

@@ -115,21 +115,54 @@ fn combine<const N: usize>(k: &[SVector<f64, N>], coef: &[f64], n: usize) -> SVe
     acc
 }
 
+/// One trial step of Dormand-Prince 8(5,3) from `(t, y)` of length `h`, `k[0]` holding
+/// `f(t, y)`: the new state and the error estimate over the tolerance (`<= 1` accepts),
+/// with `k[STAGES]` holding `f` at the new state.
+fn trial<const N: usize, F>(f: &F, t: f64, y: &SVector<f64, N>, h: f64, k: &mut [SVector<f64, N>; STAGES_EXTENDED], tol: &Tolerance) -> (SVector<f64, N>, f64)
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    for i in 1..STAGES {
+        k[i] = f(t + C[i] * h, &(y + combine(k, &A[i], i) * h));
+    }
+    let y_new = y + combine(k, &B, STAGES) * h;
+    k[STAGES] = f(t + h, &y_new);
+    let sk = scale(y, &y_new, tol);
+    let e5 = combine(k, &E5, STAGES + 1).component_div(&sk).norm_squared();
+    let e3 = combine(k, &E3, STAGES + 1).component_div(&sk).norm_squared();
+    let err = if e5 == 0.0 && e3 == 0.0 { 0.0 } else { h.abs() * e5 / ((e5 + 0.01 * e3) * N as f64).sqrt() };
+    (y_new, err)
+}
+
+/// The seventh-order dense output of an accepted step: three extra stages, then the
+/// interpolant's coefficients.
+fn dense_output<const N: usize, F>(f: &F, t: f64, y: &SVector<f64, N>, y_new: &SVector<f64, N>, h: f64, k: &mut [SVector<f64, N>; STAGES_EXTENDED]) -> [SVector<f64, N>; 7]
+where
+    F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
+{
+    for i in STAGES + 1..STAGES_EXTENDED {
+        k[i] = f(t + C[i] * h, &(y + combine(k, &A[i], i) * h));
+    }
+    let dy = y_new - y;
+    let (fa, fb) = (k[0], k[STAGES]);
+    [
+        dy,
+        fa * h - dy,
+        dy * 2.0 - (fb + fa) * h,
+        combine(k, &D[0], STAGES_EXTENDED) * h,
+        combine(k, &D[1], STAGES_EXTENDED) * h,
+        combine(k, &D[2], STAGES_EXTENDED) * h,
+        combine(k, &D[3], STAGES_EXTENDED) * h,
+    ]
+}
+
 /// Integrates `y' = f(t, y)` from `t0` to `t1 > t0`, calling `observe` with every accepted
 /// step in order; with `dense`, each step carries its continuous extension (three more
 /// evaluations of `f` a step). Returns the state at `t1`.
 ///
 /// Fails with [`Error::NotConverged`] when the step budget runs out, the step size
 /// underflows, or the solution stops being finite.
-pub fn integrate<const N: usize, F, O>(
-    f: F,
-    t0: f64,
-    y0: SVector<f64, N>,
-    t1: f64,
-    tol: &Tolerance,
-    dense: bool,
-    mut observe: O,
-) -> Result<SVector<f64, N>>
+pub fn integrate<const N: usize, F, O>(f: F, t0: f64, y0: SVector<f64, N>, t1: f64, tol: &Tolerance, dense: bool, mut observe: O) -> Result<SVector<f64, N>>
 where
     F: Fn(f64, &SVector<f64, N>) -> SVector<f64, N>,
     O: FnMut(&Step<N>),
@@ -138,8 +171,7 @@ where
     if span <= 0.0 {
         return Ok(y0);
     }
-    let mut t = t0;
-    let mut y = y0;
+    let (mut t, mut y) = (t0, y0);
     let mut k = [SVector::<f64, N>::zeros(); STAGES_EXTENDED];
     k[0] = f(t, &y);
     let mut h = initial_step(&f, t, &y, &k[0], span, tol);
@@ -152,42 +184,18 @@ where
         if last {
             h = t1 - t;
         }
-        for i in 1..STAGES {
-            k[i] = f(t + C[i] * h, &(y + combine(&k, &A[i], i) * h));
-        }
-        let y_new = y + combine(&k, &B, STAGES) * h;
-        k[STAGES] = f(t + h, &y_new);
-        let sk = scale(&y, &y_new, tol);
-        let e5 = combine(&k, &E5, STAGES + 1).component_div(&sk).norm_squared();
-        let e3 = combine(&k, &E3, STAGES + 1).component_div(&sk).norm_squared();
-        let err = if e5 == 0.0 && e3 == 0.0 { 0.0 } else { h.abs() * e5 / ((e5 + 0.01 * e3) * N as f64).sqrt() };
+        let (y_new, err) = trial(&f, t, &y, h, &mut k, tol);
         if !err.is_finite() || !y_new.iter().all(|v| v.is_finite()) {
             // A non-finite trial is a too-large step unless the step is already tiny.
             if h < 1e-12 * span {
                 return Err(Error::NotConverged(format!("solution is not finite at t = {t}")));
             }
-            h *= FAC_MIN;
-            rejected = true;
+            (h, rejected) = (h * FAC_MIN, true);
             continue;
         }
         let fac11 = err.powf(EXPO);
         if err <= 1.0 {
-            let dense = dense.then(|| {
-                for i in STAGES + 1..STAGES_EXTENDED {
-                    k[i] = f(t + C[i] * h, &(y + combine(&k, &A[i], i) * h));
-                }
-                let dy = y_new - y;
-                let (fa, fb) = (k[0], k[STAGES]);
-                [
-                    dy,
-                    fa * h - dy,
-                    dy * 2.0 - (fb + fa) * h,
-                    combine(&k, &D[0], STAGES_EXTENDED) * h,
-                    combine(&k, &D[1], STAGES_EXTENDED) * h,
-                    combine(&k, &D[2], STAGES_EXTENDED) * h,
-                    combine(&k, &D[3], STAGES_EXTENDED) * h,
-                ]
-            });
+            let dense = dense.then(|| dense_output(&f, t, &y, &y_new, h, &mut k));
             observe(&Step { t0: t, h, y0: y, y1: y_new, dense });
             t = if last { t1 } else { t + h };
             y = y_new;
@@ -195,15 +203,11 @@ where
             if last {
                 return Ok(y);
             }
-            let mut h_new = h / (fac11 / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            if rejected {
-                h_new = h_new.min(h);
-            }
-            rejected = false;
-            h = h_new;
+            // After a rejection the step may not grow at once (Hairer's DOP853).
+            let grown = h / (fac11 / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            (h, rejected) = (if rejected { grown.min(h) } else { grown }, false);
         } else {
-            h /= (fac11 / SAFETY).min(1.0 / FAC_MIN);
-            rejected = true;
+            (h, rejected) = (h / (fac11 / SAFETY).min(1.0 / FAC_MIN), true);
         }
     }
     Err(Error::NotConverged(format!(

@@ -153,6 +153,55 @@ pub fn simulate(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], d
     }
 }
 
+/// The point masses and stiff springs of a lumped chain, in the inertial frame.
+struct Springs<'a> {
+    model: &'a LumpedModel,
+    n: usize,
+    m: f64,
+    l0: f64,
+    k: f64,
+    g: f64,
+}
+
+impl Springs<'_> {
+    /// Accelerations of the interior nodes; `vel` is the velocity the air sees.
+    fn accelerations(&self, x: &[Vector3<f64>], vel: &[Vector3<f64>], acc: &mut [Vector3<f64>]) {
+        let (n, m) = (self.n, self.m);
+        for i in 1..=n {
+            let l = x[i] - x[i - 1];
+            let len = l.norm();
+            let f = l * (self.k * (len - self.l0) / len);
+            if i > 1 {
+                acc[i - 1] += f / m;
+            }
+            if i < n {
+                acc[i] = -f / m - Vector3::z() * self.g;
+                if let Some(air) = &self.model.air {
+                    acc[i] += air_drag(air, self.model.chain.diameter, &l, &vel[i]) / m;
+                }
+            }
+        }
+    }
+
+    /// Kinetic, gravitational and elastic energy, J.
+    fn energy(&self, x: &[Vector3<f64>], v: &[Vector3<f64>]) -> f64 {
+        let mut e = 0.0;
+        for i in 1..=self.n {
+            let s = (x[i] - x[i - 1]).norm() - self.l0;
+            e += 0.5 * self.k * s * s;
+            if i < self.n {
+                e += 0.5 * self.m * v[i].norm_squared() + self.m * self.g * x[i][2];
+            }
+        }
+        e
+    }
+
+    /// The largest relative stretch of a link.
+    fn stretch(&self, x: &[Vector3<f64>]) -> f64 {
+        (1..=self.n).map(|i| ((x[i] - x[i - 1]).norm() - self.l0) / self.l0).fold(0.0, f64::max)
+    }
+}
+
 /// Velocity Verlet (leapfrog) on the point masses and springs: symplectic, so with no air
 /// and a fixed top the energy error stays bounded instead of drifting. The fastest axial
 /// mode of a spring chain has angular frequency at most `2 sqrt(k / m)`, and leapfrog is
@@ -165,51 +214,18 @@ fn springs(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive:
         None => 0.25 * limit,
         Some(d) => check_open("dt", d, 0.0, limit)?,
     };
-    let m = model.mass();
-    let l0 = model.chain.length / n as f64;
-    let (k, g) = (model.stiffness, model.chain.fixed_end.sigma() * model.chain.g);
+    let springs = Springs { model, n, m: model.mass(), l0: model.chain.length / n as f64, k: model.stiffness, g: model.chain.fixed_end.sigma() * model.chain.g };
     let mut x: Vec<Vector3<f64>> = x0.to_vec();
     let mut v: Vec<Vector3<f64>> = v0.to_vec();
     x[0] = Vector3::zeros();
     let (mut cursor, mut knot) = (0, 0);
     let start = drive.at(0.0, &mut cursor, &mut knot);
     x[n] = start.position;
-
-    // Accelerations of the interior nodes; `vel` is the velocity the air sees.
-    let accelerations = |x: &[Vector3<f64>], vel: &[Vector3<f64>], acc: &mut [Vector3<f64>]| {
-        for i in 1..=n {
-            let l = x[i] - x[i - 1];
-            let len = l.norm();
-            let f = l * (k * (len - l0) / len);
-            if i > 1 {
-                acc[i - 1] += f / m;
-            }
-            if i < n {
-                acc[i] = -f / m - Vector3::z() * g;
-                if let Some(air) = &model.air {
-                    acc[i] += air_drag(air, model.chain.diameter, &l, &vel[i]) / m;
-                }
-            }
-        }
-    };
-    let energy = |x: &[Vector3<f64>], v: &[Vector3<f64>]| {
-        let mut e = 0.0;
-        for i in 1..=n {
-            let s = (x[i] - x[i - 1]).norm() - l0;
-            e += 0.5 * k * s * s;
-            if i < n {
-                e += 0.5 * m * v[i].norm_squared() + m * g * x[i][2];
-            }
-        }
-        e
-    };
-    let stretch = |x: &[Vector3<f64>]| (1..=n).map(|i| ((x[i] - x[i - 1]).norm() - l0) / l0).fold(0.0, f64::max);
-
     let steps = (duration / dt).ceil() as usize;
     let mut rec = Recorder::new(duration, settings);
-    rec.record(0.0, start.theta, &x, energy(&x, &v), stretch(&x))?;
+    rec.record(0.0, start.theta, &x, springs.energy(&x, &v), springs.stretch(&x))?;
     let mut acc = vec![Vector3::zeros(); n + 1];
-    accelerations(&x, &v, &mut acc);
+    springs.accelerations(&x, &v, &mut acc);
     let mut half = v.clone();
     for step in 1..=steps {
         let t = step as f64 * dt;
@@ -219,15 +235,46 @@ fn springs(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive:
         }
         let top = drive.at(t, &mut cursor, &mut knot);
         x[n] = top.position;
-        accelerations(&x, &half, &mut acc);
+        springs.accelerations(&x, &half, &mut acc);
         for i in 1..n {
             v[i] = half[i] + acc[i] * (0.5 * dt);
         }
         while rec.due(t).is_some() {
-            rec.record(t, top.theta, &x, energy(&x, &v), stretch(&x))?;
+            rec.record(t, top.theta, &x, springs.energy(&x, &v), springs.stretch(&x))?;
         }
     }
     Ok(Run { dt, steps, ..rec.run })
+}
+
+/// The rods' state vector: the interior nodes' positions, then their velocities.
+struct Layout {
+    n: usize,
+    dim: usize,
+}
+
+impl Layout {
+    /// Node arrays `0..N` filled from a state, the ends from the drive.
+    fn unpack(&self, y: &[f64], top: &TopMotion, x: &mut [Vector3<f64>], v: &mut [Vector3<f64>]) {
+        for i in 1..self.n {
+            let k = 3 * (i - 1);
+            x[i] = Vector3::new(y[k], y[k + 1], y[k + 2]);
+            v[i] = Vector3::new(y[self.dim + k], y[self.dim + k + 1], y[self.dim + k + 2]);
+        }
+        x[0] = Vector3::zeros();
+        v[0] = Vector3::zeros();
+        x[self.n] = top.position;
+        v[self.n] = top.velocity;
+    }
+
+    /// The state of the interior nodes of `x` and `v`.
+    fn pack(&self, x: &[Vector3<f64>], v: &[Vector3<f64>], y: &mut [f64]) {
+        for i in 1..self.n {
+            for c in 0..3 {
+                y[3 * (i - 1) + c] = x[i][c];
+                y[self.dim + 3 * (i - 1) + c] = v[i][c];
+            }
+        }
+    }
 }
 
 /// Rigid rods ([`crate::rods`]), adaptive Dormand–Prince steps with projection onto the
@@ -235,39 +282,15 @@ fn springs(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive:
 fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &Drive, duration: f64, settings: &Settings) -> Result<Run> {
     let chain = Rods::new(model);
     let n = model.links;
-    let dim = 3 * (n - 1);
+    let layout = Layout { n, dim: 3 * (n - 1) };
+    let dim = layout.dim;
     let mut y = vec![0.0; 2 * dim];
-    for i in 1..n {
-        for c in 0..3 {
-            y[3 * (i - 1) + c] = x0[i][c];
-            y[dim + 3 * (i - 1) + c] = v0[i][c];
-        }
-    }
-    // Node arrays `0..N` filled from a state, the ends from the drive.
-    let unpack = |y: &[f64], top: &TopMotion, x: &mut [Vector3<f64>], v: &mut [Vector3<f64>]| {
-        for i in 1..n {
-            let k = 3 * (i - 1);
-            x[i] = Vector3::new(y[k], y[k + 1], y[k + 2]);
-            v[i] = Vector3::new(y[dim + k], y[dim + k + 1], y[dim + k + 2]);
-        }
-        x[0] = Vector3::zeros();
-        v[0] = Vector3::zeros();
-        x[n] = top.position;
-        v[n] = top.velocity;
-    };
-    let pack = |x: &[Vector3<f64>], v: &[Vector3<f64>], y: &mut [f64]| {
-        for i in 1..n {
-            for c in 0..3 {
-                y[3 * (i - 1) + c] = x[i][c];
-                y[dim + 3 * (i - 1) + c] = v[i][c];
-            }
-        }
-    };
+    layout.pack(x0, v0, &mut y);
     let cell = std::cell::RefCell::new((chain.work(), vec![Vector3::zeros(); n + 1], vec![Vector3::zeros(); n + 1], 0usize, 0usize));
     let derivative = |t: f64, y: &[f64], dy: &mut [f64]| -> Result<()> {
         let (work, x, v, k, ko) = &mut *cell.borrow_mut();
         let top = drive.at(t, k, ko);
-        unpack(y, &top, x, v);
+        layout.unpack(y, &top, x, v);
         chain.accelerations(x, v, &top, work)?;
         dy[..dim].copy_from_slice(&y[dim..]);
         for i in 0..n - 1 {
@@ -280,9 +303,9 @@ fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &D
     let project = |t: f64, y: &mut [f64]| -> Result<()> {
         let (work, x, v, k, ko) = &mut *cell.borrow_mut();
         let top = drive.at(t, k, ko);
-        unpack(y, &top, x, v);
+        layout.unpack(y, &top, x, v);
         chain.project(x, v, &top, work)?;
-        pack(x, v, y);
+        layout.pack(x, v, y);
         Ok(())
     };
     let mut rec = Recorder::new(duration, settings);
@@ -292,7 +315,7 @@ fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &D
     // Interpolated states leave the constraints by the interpolation error: project them.
     let mut sample = |rec: &mut Recorder<'_>, t: f64, y: &[f64]| -> Result<()> {
         let top = drive.at(t, &mut k, &mut ko);
-        unpack(y, &top, &mut xs, &mut vs);
+        layout.unpack(y, &top, &mut xs, &mut vs);
         chain.project(&mut xs, &mut vs, &top, &mut output)?;
         rec.record(t, top.theta, &xs, chain.energy(&xs, &vs), chain.length_error(&xs))
     };

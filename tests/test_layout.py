@@ -1,0 +1,135 @@
+"""The house rules that a reader relies on: no module imports one that imports it back
+(Rust `crate::` paths and Python imports alike), and functions short enough to read at once."""
+
+from __future__ import annotations
+
+import ast
+import pathlib
+import re
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+LONGEST = 60
+
+
+def _code(text: str) -> str:
+    """Rust source without its comments."""
+    return "\n".join(line.split("//")[0] for line in text.splitlines())
+
+
+def _rust_modules() -> dict[str, pathlib.Path]:
+    src = ROOT / "src"
+    out = {}
+    for path in src.rglob("*.rs"):
+        parts = path.relative_to(src).with_suffix("").parts
+        parts = parts[:-1] if parts[-1] == "mod" else parts
+        if parts not in (("lib",), ("main",)):
+            out["::".join(parts)] = path
+    return out
+
+
+def _rust_graph() -> dict[str, set[str]]:
+    modules = _rust_modules()
+    graph = {}
+    for name, path in modules.items():
+        # A file's unit tests (its last item) use the crate as a client does.
+        code = _code(path.read_text()).split("#[cfg(test)]\nmod tests")[0]
+        used = set()
+        for m in re.finditer(r"crate::((?:\w+::)*\w+)", code):
+            parts = m.group(1).split("::")
+            # The longest module path that the reference starts with.
+            for k in range(len(parts), 0, -1):
+                if "::".join(parts[:k]) in modules:
+                    used.add("::".join(parts[:k]))
+                    break
+        # `use super::...` outside tests, from a submodule, reaches the parent.
+        graph[name] = {u for u in used if u != name and not name.startswith(u + "::") and not u.startswith(name + "::")}
+    return graph
+
+
+def _python_graph() -> dict[str, set[str]]:
+    pkg = ROOT / "python" / "rotchain"
+    names = {p.stem for p in pkg.glob("*.py")}
+    graph = {}
+    for path in pkg.glob("*.py"):
+        used = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                if node.module:
+                    used.add(node.module.split(".")[0])
+                else:
+                    used.update(a.name for a in node.names if a.name in names)
+        graph[path.stem] = used & names - {path.stem}
+    return graph
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    state: dict[str, int] = {}
+
+    def visit(node, trail):
+        state[node] = 1
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return trail[trail.index(nxt):] + [nxt] if nxt in trail else [node, nxt]
+            if nxt not in state:
+                found = visit(nxt, trail + [nxt])
+                if found:
+                    return found
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state:
+            found = visit(node, [node])
+            if found:
+                return found
+    return None
+
+
+@pytest.mark.parametrize("language", ["rust", "python"])
+def test_no_module_imports_one_that_imports_it_back(language):
+    # The package face imports everything and nothing imports it back but the entry point.
+    graph = _rust_graph() if language == "rust" else {k: v for k, v in _python_graph().items() if k not in ("__init__", "__main__")}
+    assert _cycle(graph) is None, f"import cycle: {' -> '.join(_cycle(graph))}"
+
+
+def _rust_functions(path: pathlib.Path):
+    lines = _code(path.read_text()).splitlines()
+    for i, line in enumerate(lines):
+        m = re.match(r"\s*(?:pub(?:\([^)]*\))?\s+)?(?:const\s+)?fn\s+(\w+)", line)
+        if not m:
+            continue
+        depth, opened = 0, False
+        for j in range(i, len(lines)):
+            depth += lines[j].count("{") - lines[j].count("}")
+            opened |= "{" in lines[j]
+            if opened and depth <= 0:
+                yield m.group(1), j - i + 1
+                break
+            if not opened and lines[j].rstrip().endswith(";"):
+                break
+
+
+def _python_functions(path: pathlib.Path):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield node.name, node.end_lineno - node.lineno + 1
+
+
+def test_functions_are_short_enough_to_read_at_once():
+    sources = [*(ROOT / "src").rglob("*.rs"), *(ROOT / "python" / "rotchain").glob("*.py"), *(ROOT / "benches").rglob("*.rs"), *(ROOT / "benches").rglob("*.py")]
+    long = []
+    for path in sources:
+        found = _rust_functions(path) if path.suffix == ".rs" else _python_functions(path)
+        long += [f"{path.relative_to(ROOT)}:{name} ({n} lines)" for name, n in found if n > LONGEST]
+    assert not long, f"functions longer than {LONGEST} lines:\n" + "\n".join(sorted(long))
+
+
+def test_the_checks_see_what_they_look_for(tmp_path):
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
+    f = tmp_path / "x.rs"
+    f.write_text("pub fn one() {\n    let a = { 1 };\n}\n// fn not_code() {\nfn two(x: u8) -> u8 {\n    x\n}\n")
+    assert list(_rust_functions(f)) == [("one", 3), ("two", 3)]
+    assert "lumped" in _rust_graph()["sweep"] and "sweep" not in _rust_graph()["lumped"]
