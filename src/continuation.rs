@@ -1,10 +1,10 @@
-//! Quasi-static continuation (MODEL.md section 5): the robot changes its controls slowly,
+//! Quasi-static continuation (docs/model.md section 5): the robot changes its controls slowly,
 //! the chain stays in rotational equilibrium and follows the branch of configurations it
 //! is on, until the branch ends in a fold (where the chain would jump) or leaves the cube.
 //!
 //! The control path runs from the start's own controls `(r, omega, h)` through the
 //! waypoints, linearly, with parameter `t` (`t = k` at waypoint `k`). The radius `r` is
-//! signed as in MODEL.md (the top's `x` in the plane of the shape), so a path from a
+//! signed as in docs/model.md (the top's `x` in the plane of the shape), so a path from a
 //! configuration with its top on one side of the axis to one with its top on the other
 //! passes the top through the axis. Along it, `Lbar(t) = L omega(t)^2 / g`, and
 //! `(Tbar, c)` solves
@@ -257,7 +257,7 @@ fn correct(pb: &Problem<'_>, mut x: [f64; 2], t: f64, accept: f64) -> Result<Cor
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::inverse::{solve_controls, Search};
+    use crate::inverse::{solve_controls, SearchBox};
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
         let q = chain.forward(p, &Tolerance::default()).unwrap();
@@ -315,7 +315,7 @@ mod tests {
         let (omega, h) = (15.0, 0.49);
         let lbar = chain.lbar(omega).unwrap();
         let ls = chain.length_scale(lbar);
-        let count = |r: f64| solve_controls(chain.fixed_end, lbar, r / ls, h / ls, &Search::default(), &tol).unwrap();
+        let count = |r: f64| solve_controls(chain.fixed_end, lbar, r / ls, h / ls, &SearchBox::default(), &tol).unwrap();
         let pair: Vec<Point> = count(0.020).into_iter().filter(|p| p.tbar < 5.0).collect();
         assert_eq!((pair.len(), count(0.022).len(), count(0.023).len()), (2, 3, 1));
         let mut ends = Vec::new();

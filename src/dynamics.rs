@@ -1,5 +1,5 @@
 //! Dynamics of the lumped chain in the rotating frame, its closed-form Jacobian, and the
-//! stability of an equilibrium (MODEL.md section 3).
+//! stability of an equilibrium (docs/model.md section 3).
 //!
 //! Interior nodes `1..N-1` of mass `m = mu L / N` move; node 0 (the fixed end) and node
 //! `N` (the robot) are fixed in the rotating frame. On node `i` act gravity, the two link
@@ -25,7 +25,7 @@ use faer::linalg::solvers::Solve;
 use faer::Mat;
 use nalgebra::{Matrix3, Vector3};
 
-/// Still air: density and the link's drag coefficients (MODEL.md section 3).
+/// Still air: density and the link's drag coefficients (docs/model.md section 3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Air {
     /// `rho_air`, kg/m^3.
@@ -408,7 +408,7 @@ impl LumpedModel {
     pub(crate) fn settle(&self, omega: f64, mut state: State, p: &Point) -> Result<(State, Vec<f64>, f64)> {
         let dim = 3 * (self.links - 1);
         // The tensions here come from the stretches, whose round-off `eps k l0` is about
-        // 1e-8 of a node's weight at the paper's stiffness (MODEL.md): Newton converges
+        // 1e-8 of a node's weight at the paper's stiffness (docs/model.md): Newton converges
         // until the residual stalls at that floor. Accept a stalled residual below 1e-6 of
         // g, or a hundred times the floor where stiffer links raise it.
         let l0 = self.chain.length / self.links as f64;
@@ -551,7 +551,7 @@ mod tests {
         assert!(checked > 0, "{what}: nothing compared");
     }
 
-    /// The air's share of the accelerations, straight from MODEL.md: link `i` acts on node
+    /// The air's share of the accelerations, straight from docs/model.md: link `i` acts on node
     /// `i` with airspeed `xdot_i + omega z x x_i`.
     fn air_accelerations(m: &LumpedModel, omega: f64, s: &State) -> Vec<Vector3<f64>> {
         let air = m.air.unwrap();

@@ -7,7 +7,7 @@ use std::fmt;
 pub enum Error {
     /// A parameter is outside the range where the model is defined.
     InvalidParameter {
-        /// The parameter's name, as in MODEL.md (`Lbar`, `c`, `links`, ...).
+        /// The parameter's name, as in docs/model.md (`Lbar`, `c`, `links`, ...).
         name: &'static str,
         /// The value given.
         value: f64,

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 /// The search box and its grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Search {
+pub struct SearchBox {
     /// Smallest `Tbar` searched.
     pub tbar_min: f64,
     /// Largest `Tbar` searched.
@@ -37,10 +37,10 @@ pub struct Search {
     pub n_c: usize,
 }
 
-impl Default for Search {
+impl Default for SearchBox {
     /// The paper's cube: `Tbar` up to 21, `c` in `[0.001, 0.999]`.
     fn default() -> Self {
-        Search { tbar_min: 1e-3, tbar_max: 21.0, c_min: 1e-3, c_max: 0.999, n_tbar: 64, n_c: 48 }
+        SearchBox { tbar_min: 1e-3, tbar_max: 21.0, c_min: 1e-3, c_max: 0.999, n_tbar: 64, n_c: 48 }
     }
 }
 
@@ -250,7 +250,7 @@ fn polished(pb: &Problem, found: Vec<(f64, f64, f64)>, box_t: (f64, f64), box_c:
 
 /// [`solve_controls`] in the robot's terms: every configuration in the search box that the
 /// controls `(r, omega, h)` (m, rad/s, m; `r` signed) produce.
-pub fn configurations(chain: &Chain, r: f64, omega: f64, h: f64, search: &Search, tol: &Tolerance) -> Result<Vec<Point>> {
+pub fn configurations(chain: &Chain, r: f64, omega: f64, h: f64, search: &SearchBox, tol: &Tolerance) -> Result<Vec<Point>> {
     let lbar = chain.lbar(omega)?;
     check_open("r", r, f64::NEG_INFINITY, f64::INFINITY)?;
     check_open("h", h, f64::NEG_INFINITY, f64::INFINITY)?;
@@ -260,7 +260,7 @@ pub fn configurations(chain: &Chain, r: f64, omega: f64, h: f64, search: &Search
 
 /// Every `(Tbar, c)` in the search box with `|rho_bar(Lbar)| = |rho|` and
 /// `z_bar(Lbar) = z`, sorted by `Tbar` then `c`.
-pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: &Search, tol: &Tolerance) -> Result<Vec<Point>> {
+pub fn solve_controls(fixed_end: FixedEnd, lbar: f64, rho: f64, z: f64, search: &SearchBox, tol: &Tolerance) -> Result<Vec<Point>> {
     check_open("Lbar", lbar, 0.0, f64::INFINITY)?;
     check_open("r", rho, f64::NEG_INFINITY, f64::INFINITY)?;
     check_open("h", z, f64::NEG_INFINITY, f64::INFINITY)?;
@@ -327,7 +327,7 @@ mod tests {
         for &(l, t, c) in &[(3.0, 1.0, 0.3), (17.0, 0.3, 0.4), (25.0, 8.0, 0.8), (9.0, 4.0, 0.95)] {
             let p = Point::new(l, t, c, FixedEnd::Bottom).unwrap();
             let f = forward(FixedEnd::Bottom, &p, &tol).unwrap();
-            let sols = solve_controls(FixedEnd::Bottom, l, f.rho_end, f.z_end, &Search::default(), &tol).unwrap();
+            let sols = solve_controls(FixedEnd::Bottom, l, f.rho_end, f.z_end, &SearchBox::default(), &tol).unwrap();
             assert!(
                 sols.iter().any(|q| (q.tbar - t).abs() < 1e-8 * t && (q.c - c).abs() < 1e-8),
                 "({l}, {t}, {c}) not in {sols:?}"
@@ -343,17 +343,17 @@ mod tests {
     #[test]
     fn unreachable_controls_have_no_solution() {
         // The top cannot be further from the fixed end than the chain is long.
-        let sols = solve_controls(FixedEnd::Bottom, 5.0, 4.0, 4.0, &Search::default(), &Tolerance::default()).unwrap();
+        let sols = solve_controls(FixedEnd::Bottom, 5.0, 4.0, 4.0, &SearchBox::default(), &Tolerance::default()).unwrap();
         assert!(sols.is_empty());
     }
 
     #[test]
     fn rejects_bad_input() {
         let tol = Tolerance::default();
-        let s = Search::default();
+        let s = SearchBox::default();
         assert!(solve_controls(FixedEnd::Bottom, 0.0, 1.0, 1.0, &s, &tol).is_err());
         assert!(solve_controls(FixedEnd::Bottom, 1.0, f64::NAN, 1.0, &s, &tol).is_err());
-        assert!(solve_controls(FixedEnd::Bottom, 1.0, 0.1, 0.5, &Search { c_max: 1.0, ..s }, &tol).is_err());
-        assert!(solve_controls(FixedEnd::Bottom, 1.0, 0.1, 0.5, &Search { n_c: 2, ..s }, &tol).is_err());
+        assert!(solve_controls(FixedEnd::Bottom, 1.0, 0.1, 0.5, &SearchBox { c_max: 1.0, ..s }, &tol).is_err());
+        assert!(solve_controls(FixedEnd::Bottom, 1.0, 0.1, 0.5, &SearchBox { n_c: 2, ..s }, &tol).is_err());
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Steady shapes, stability and manipulation planning of a chain rotating about a vertical
 //! axis with its bottom end fixed on that axis. Symbols and conventions follow the
-//! project's model page (`MODEL.md`): the configuration cube `(Lbar, Tbar, c)`, the
+//! project's model page (`docs/model.md`): the configuration cube `(Lbar, Tbar, c)`, the
 //! controls `(r, omega, h)`.
 //!
 //! ```

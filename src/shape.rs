@@ -1,4 +1,4 @@
-//! The continuous steady state in dimensionless form (MODEL.md section 2).
+//! The continuous steady state in dimensionless form (docs/model.md section 2).
 //!
 //! The shape equation `u'' + u / q = 0`, `q = sqrt(a^2 + u^2)`, `a = Tbar + sigma sbar`
 //! (`sigma = +1` with the bottom end fixed, `-1` with gravity reversed) is integrated as

@@ -16,7 +16,7 @@
 //! only Ritz values inside the disk about `sigma` where every Ritz value has converged
 //! are kept.
 //!
-//! Where to shift comes from the structure of the spectrum (MODEL.md section 3), measured
+//! Where to shift comes from the structure of the spectrum (docs/model.md section 3), measured
 //! against the dense eigenvalues:
 //!
 //! - **Unstable configurations.** Their unstable eigenvalues are slow (`|lambda|` a few
@@ -1004,7 +1004,7 @@ mod tests {
 
     #[test]
     fn agrees_with_the_dense_eigenvalues_over_the_cube() {
-        // The large sample is `cargo bench --bench agreement`; this one is
+        // The large sample is `cargo test --release --test agreement -- --ignored --nocapture`; this one is
         // small enough for every test run.
         for (links, count, masses) in [(10, 60, Masses::Points), (20, 60, Masses::Points), (40, 30, Masses::Points), (80, 10, Masses::Points), (10, 40, Masses::Rods), (20, 40, Masses::Rods), (40, 30, Masses::Rods), (80, 10, Masses::Rods)] {
             let m = model(links).with_masses(masses);

@@ -1,5 +1,5 @@
 //! The stability sweep: everything the atlas records about one point of the cube, and the
-//! same over many points in parallel (MODEL.md section 4).
+//! same over many points in parallel (docs/model.md section 4).
 
 use crate::chain::Controls;
 use crate::dynamics::LumpedModel;
@@ -228,7 +228,7 @@ mod tests {
         let held = with_top(&m.chain, &p, 20, at20.stiffness, at20.masses, bow.record.r, bow.record.h).unwrap();
         assert_eq!(bow.record.lambda_max, record(&at20, &held, &tol).unwrap().lambda_max);
         assert!((bow.record.r_discrete - bow.record.r).abs() < 1e-11 && (bow.record.h_discrete - bow.record.h).abs() < 1e-11);
-        // A boundary layer that 10 links miss (MODEL.md): the verdict or lambda_max moves on.
+        // A boundary layer that 10 links miss (docs/model.md): the verdict or lambda_max moves on.
         let q = m.chain.point(12.0, 0.42, 0.15).unwrap();
         let layer = converged_record(&m, &q, &tol, &conv).unwrap();
         assert!(layer.links > 20, "{layer:?}");

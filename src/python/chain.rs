@@ -5,7 +5,7 @@ use super::convert::{columns, named, over_points, rows3_array};
 use super::errors::{compute, to_py};
 use crate::chain::{Chain, Controls};
 use crate::continuation::{fold_determinant, follow, Options};
-use crate::inverse::{configurations, Search};
+use crate::inverse::{configurations, SearchBox};
 use crate::lumped::equilibrium;
 use crate::names::Named;
 use crate::ode::Tolerance;
@@ -82,7 +82,7 @@ impl PyChain {
     #[allow(clippy::too_many_arguments)]
     fn solve_controls(&self, py: Python<'_>, r: f64, omega: f64, h: f64, tbar_min: f64, tbar_max: f64, c_min: f64, c_max: f64, n_tbar: usize, n_c: usize, rtol: f64, atol: f64) -> PyResult<Vec<(f64, f64, f64)>> {
         let chain = self.inner;
-        let search = Search { tbar_min, tbar_max, c_min, c_max, n_tbar, n_c };
+        let search = SearchBox { tbar_min, tbar_max, c_min, c_max, n_tbar, n_c };
         let points = compute(py, || configurations(&chain, r, omega, h, &search, &Tolerance::new(rtol, atol)?))?;
         Ok(points.into_iter().map(|p: Point| (p.lbar, p.tbar, p.c)).collect())
     }

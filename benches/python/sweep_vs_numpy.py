@@ -1,11 +1,11 @@
 """The paper's stability sweep (50 x 50 x 50, 10 links) against a numpy/scipy pipeline.
 
-    python benches/sweep_vs_numpy.py [--sample 300] [--grid 50]
+    python benches/python/sweep_vs_numpy.py [--sample 300] [--grid 50]
 
 rotchain sweeps the whole grid, on 2 threads and on 1. A straightforward numpy/scipy
 pipeline does the same work on a random sample of the grid points: the shape by
 ``solve_ivp`` (DOP853, same tolerance), the lumped equilibrium by the recursion, the
-Jacobian in numpy (written here from MODEL.md, independently of the Rust code) and
+Jacobian in numpy (written here from docs/model.md, independently of the Rust code) and
 ``numpy.linalg.eigvals``. Its time per configuration is scaled to the grid, and
 ``numpy.linalg.eigvals`` alone is timed on the same matrices. The pipeline's
 ``lambda_max`` is compared with rotchain's at the sampled points.
@@ -51,7 +51,7 @@ def equilibrium(chain, Lbar, Tbar, c, n):
 
 
 def air_force(l, v, diameter):
-    """Drag and lift on a link (MODEL.md section 3)."""
+    """Drag and lift on a link (docs/model.md section 3)."""
     L, V = np.linalg.norm(l), np.linalg.norm(v)
     sin = np.linalg.norm(np.cross(l, v)) / (L * V)
     cos = -np.dot(l, v) / (L * V)

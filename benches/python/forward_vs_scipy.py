@@ -1,6 +1,6 @@
 """Vectorised forward map against scipy's solve_ivp, one configuration at a time.
 
-    python benches/forward_vs_scipy.py [--n 100000] [--scipy-sample 2000] [--threads 2]
+    python benches/python/forward_vs_scipy.py [--n 100000] [--scipy-sample 2000] [--threads 2]
 
 rotchain evaluates all ``--n`` random configurations of the paper's cube in one call.
 scipy's DOP853 at the same tolerance (rtol 1e-10, atol 1e-12) solves the same problems one

@@ -2,9 +2,12 @@
 //! eigenvalues over a random sample of the paper's cube, at N = 10, 20, 40, 80 links: the
 //! verdicts, the largest difference in `lambda_max`, and every point where they differ by
 //! more than 1e-6 1/s; and the mean cost of each per point (both timed alike, one after
-//! the other on the same thread, two threads at once), for point masses and for rods. Run
-//! with `cargo bench --bench agreement`; `ROTCHAIN_AGREEMENT_POINTS` sets the sample size
-//! per N (default 2000) and `ROTCHAIN_AGREEMENT_LINKS` the N (default `10,20,40,80`).
+//! the other on the same thread, two threads at once), for point masses and for rods. An
+//! accuracy study that takes minutes, so an ignored test: run it with
+//! `cargo test --release --test agreement -- --ignored --nocapture`;
+//! `ROTCHAIN_AGREEMENT_POINTS` sets the sample size per N (default 2000) and
+//! `ROTCHAIN_AGREEMENT_LINKS` the N (default `10,20,40,80`). It fails where a verdict
+//! differs or `lambda_max` differs by more than 1e-6 1/s.
 
 use rayon::prelude::*;
 use rotchain::dynamics::{Air, LumpedModel};
@@ -14,9 +17,13 @@ use rotchain::spectrum::{self, Search};
 use rotchain::Chain;
 use std::time::Instant;
 
+#[path = "../benches/sample/mod.rs"]
 mod sample;
 
-fn main() {
+#[test]
+#[ignore = "an accuracy study of minutes: cargo test --release --test agreement -- --ignored --nocapture"]
+fn structured_lambda_max_agrees_with_the_dense_eigenvalues() {
+    let mut disagreements = 0;
     let count = std::env::var("ROTCHAIN_AGREEMENT_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(2000);
     let chain = Chain::default();
     println!(
@@ -55,6 +62,8 @@ fn main() {
         );
         for (q, dense, fast, _) in rows.iter().filter(|r| (r.1 - r.2.lambda_max).abs() > 1e-6 || (r.1 <= 0.0) != (r.2.lambda_max <= 0.0)) {
             println!("     differs at (Lbar, Tbar, c) = ({}, {}, {}): dense {dense:.8e}, structured {:.8e} at {:.4e}", q[0], q[1], q[2], fast.lambda_max, fast.eigenvalue);
+            disagreements += 1;
         }
     }
+    assert_eq!(disagreements, 0, "points where the structured lambda_max differs from the dense one");
 }
