@@ -147,14 +147,14 @@ def test_a_converged_atlas_is_planned_over_with_the_links_its_points_needed(chai
     """The model of an atlas whose links were chosen per point has the most links any
     point needed; each leg is checked with the links its two ends needed."""
     from rotchain.continuation import check_edges
-    from rotchain.planner import _check_hops, model_of
+    from rotchain.planner import _check_hops
 
     grid = np.linspace(10, 20, 3), np.linspace(0.3, 2.0, 3), np.linspace(0.1, 0.5, 3)
     atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=5, mass="rods"), *grid, progress=False, converge=True, max_links=20)
     assert atlas.links.max() > atlas.metadata["links"] == 5
-    assert model_of(atlas).links == atlas.links.max() and model_of(atlas).mass == "rods"
-    assert model_of(atlas.metadata).links == 5
-    model = model_of(atlas)
+    model = rotchain.LumpedModel.from_metadata(atlas.metadata, atlas.links)
+    assert model.links == atlas.links.max() and model.mass == "rods"
+    assert rotchain.LumpedModel.from_metadata(atlas.metadata).links == 5
     b = chain.configuration(11.0, 2.3, 0.55)
     starts, targets = [(10.0, 2.0, 0.5)] * 2, [(b.r, b.omega, b.h)] * 2
     grouped = _check_hops(model, [10, 20], starts, targets)
@@ -171,7 +171,7 @@ def test_a_leg_into_small_c_arrives_despite_the_ill_conditioning(chain):
 
     a, b = (10.75, 0.05, 0.157), (11.0, 0.05, 0.01)
     end = rotchain.follow(chain, a, [signed(chain.configuration(*b))]).end
-    # Farther than a 1e-6 comparison allows (the planner's test before), within the tolerance.
+    # Farther than a 1e-6 comparison allows, within the tolerance.
     assert not np.allclose(end, b, rtol=1e-6, atol=1e-9) and np.allclose(end, b, rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
     atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=20), [10.75, 11.0], [0.05, 0.4], [0.01, 0.157], progress=False)
     p = plan(atlas, a, b, rotchain.Manipulator.paper())

@@ -2,44 +2,21 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Protocol, SupportsIndex
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-#: The atlas's variables: units and descriptions (they become attributes in the files).
-VARIABLES = {
-    "lambda_max": ("1/s", "largest real part of the eigenvalues of the lumped model's Jacobian"),
-    "crossings": ("1", "axis crossings of the continuous shape (the paper's mode number)"),
-    "lobes": ("1", "half-waves of the continuous shape"),
-    "r": ("m", "signed attachment radius of the continuous shape"),
-    "h": ("m", "height of the top end above the fixed end, continuous shape"),
-    "r_discrete": ("m", "signed attachment radius of the lumped equilibrium"),
-    "h_discrete": ("m", "height of the top node of the lumped equilibrium"),
-    "omega": ("rad/s", "rotation speed"),
-    "T": ("N", "vertical force at the fixed end"),
-    "max_tension": ("N", "largest tension along the continuous shape"),
-}
+from . import storage
+from .variables import AXES, CONVERGED_VARIABLES, STABILITY_TOLERANCE, VARIABLES, described
 
-#: The variables of an atlas whose links were chosen per point (``sweep(converge=True)``).
-CONVERGED_VARIABLES = {
-    "links": ("1", "links of the lumped model the point was computed with"),
-    "converged": ("1", "whether the last doubling of the links kept the verdict and lambda_max"),
-}
+if TYPE_CHECKING:
+    import xarray
 
-#: The grid's axes, in the order of the arrays' dimensions.
-AXES = {
-    "Lbar": "L omega^2 / g, dimensionless rotation speed",
-    "Tbar": "T omega^2 / (mu g^2), dimensionless bottom tension",
-    "c": "rho'(0), slope of the chain at the fixed end",
-}
-
-#: Growth rate (1/s) at or below which a configuration counts as stable. It absorbs the
-#: round-off of the eigenvalues (below 1e-9 1/s) without air, where a stable spectrum lies
-#: on the imaginary axis; 1e-6 1/s is an e-folding time of eleven days.
-STABILITY_TOLERANCE = 1e-6
-
-
-def described(name: str) -> tuple[str, str]:
-    """Units and description of an atlas variable."""
-    return VARIABLES[name] if name in VARIABLES else CONVERGED_VARIABLES[name]
+class _Robot(Protocol):
+    def feasible(self, r: ArrayLike, omega: ArrayLike, h: ArrayLike) -> NDArray[np.bool_]: ...
 
 
 class Atlas:
@@ -52,7 +29,24 @@ class Atlas:
     links, stiffness, tolerances, rotchain version, date, the convergence check).
     """
 
-    def __init__(self, Lbar, Tbar, c, data: dict, metadata: dict):
+    Lbar: NDArray[np.float64]
+    Tbar: NDArray[np.float64]
+    c: NDArray[np.float64]
+    lambda_max: NDArray[np.float64]
+    crossings: NDArray[np.int64]
+    lobes: NDArray[np.int64]
+    r: NDArray[np.float64]
+    h: NDArray[np.float64]
+    r_discrete: NDArray[np.float64]
+    h_discrete: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    T: NDArray[np.float64]
+    max_tension: NDArray[np.float64]
+    links: NDArray[np.int64] | None
+    converged: NDArray[np.bool_] | None
+    metadata: dict[str, Any]
+
+    def __init__(self, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, data: Mapping[str, ArrayLike], metadata: Mapping[str, Any]) -> None:
         self.Lbar, self.Tbar, self.c = (np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c))
         shape = (self.Lbar.size, self.Tbar.size, self.c.size)
         missing = set(VARIABLES) - set(data)
@@ -73,19 +67,19 @@ class Atlas:
     @property
     def shape(self) -> tuple[int, int, int]:
         """Grid points along ``(Lbar, Tbar, c)``."""
-        return self.lambda_max.shape
+        return (self.Lbar.size, self.Tbar.size, self.c.size)
 
     @property
-    def data(self) -> dict[str, np.ndarray]:
+    def data(self) -> dict[str, NDArray[Any]]:
         """The variables, by name."""
         return {name: getattr(self, name) for name in (*VARIABLES, *CONVERGED_VARIABLES) if getattr(self, name) is not None}
 
     @property
-    def stable(self) -> np.ndarray:
+    def stable(self) -> NDArray[np.bool_]:
         """Boolean mask of the stable configurations, ``lambda_max <= STABILITY_TOLERANCE``."""
         return self.lambda_max <= self.metadata.get("stability_tolerance", STABILITY_TOLERANCE)
 
-    def feasible(self, robot) -> np.ndarray:
+    def feasible(self, robot: _Robot | Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ArrayLike]) -> NDArray[np.bool_]:
         """Boolean mask of the configurations whose controls ``robot`` accepts: a
         :class:`~rotchain.Manipulator`, or a callable ``robot(r, omega, h)`` on arrays
         (attachment radius ``abs(r)`` in m, rotation speed in rad/s, height in m)."""
@@ -95,12 +89,12 @@ class Atlas:
             raise ValueError(f"robot returned shape {mask.shape}, expected {self.shape}")
         return mask
 
-    def point(self, index) -> tuple[float, float, float]:
+    def point(self, index: Sequence[SupportsIndex] | NDArray[np.integer[Any]]) -> tuple[float, float, float]:
         """The cube point ``(Lbar, Tbar, c)`` at a grid index ``(i, j, k)``."""
         i, j, k = index
         return float(self.Lbar[i]), float(self.Tbar[j]), float(self.c[k])
 
-    def nearest(self, r, omega, h, mask=None) -> tuple[int, int, int]:
+    def nearest(self, r: float, omega: float, h: float, mask: ArrayLike | None = None) -> tuple[int, int, int]:
         """Grid index of the configuration whose controls are nearest to
         ``(abs(r), omega, h)``, optionally among ``mask`` only. Distances are measured in
         chain lengths for ``r`` and ``h`` and relative to ``omega`` for the speed.
@@ -119,9 +113,10 @@ class Atlas:
         flat = int(np.argmin(d))
         if not np.isfinite(d.flat[flat]):
             raise ValueError("no grid configuration in the mask")
-        return tuple(int(i) for i in np.unravel_index(flat, self.shape))
+        i, j, k = (int(n) for n in np.unravel_index(flat, self.shape))
+        return i, j, k
 
-    def slice(self, **where) -> dict[str, np.ndarray]:
+    def slice(self, **where: float) -> dict[str, Any]:
         """The variables on the grid plane nearest to one fixed axis value, e.g.
         ``atlas.slice(Tbar=3.0)``; the dict also holds the two remaining axes and the
         value actually used."""
@@ -142,7 +137,7 @@ class Atlas:
     def summary(self) -> str:
         """A few lines for a person: grid, model, stable fraction per mode, convergence."""
         m = self.metadata
-        conv = m.get("converge")
+        conv = m.get("converge") or {}
         links = f"{m['links']} links" if not conv else f"links doubled per point from {conv.get('min_links', m['links'])} up to {conv['max_links']}"
         # Doubled links hold the chain's axial stiffness (LumpedModel.with_links).
         stiffness = f"stiffness {m['stiffness']:g} N/m" + (f" at {m['links']} links, scaled with them" if conv else "")
@@ -159,7 +154,7 @@ class Atlas:
         for k in np.unique(self.crossings):
             mode = self.crossings == k
             lines.append(f"  crossings {k}: {mode.sum():7d} configurations, {stable[mode].mean():6.1%} stable")
-        if self.links is not None:
+        if self.links is not None and self.converged is not None:
             counts = ", ".join(f"{n}: {np.mean(self.links == n):.1%}" for n in np.unique(self.links))
             unconverged = int(np.count_nonzero(~self.converged))
             lines.append(f"links per point ({counts}); not converged at {conv['max_links']} links: {unconverged} points "
@@ -173,7 +168,7 @@ class Atlas:
             )
         return "\n".join(lines)
 
-    def to_xarray(self):
+    def to_xarray(self) -> xarray.Dataset:
         """The atlas as an ``xarray.Dataset`` (needs xarray)."""
         import xarray as xr
 
@@ -182,20 +177,14 @@ class Atlas:
             name: (dims, arr, {"units": described(name)[0], "long_name": described(name)[1]}) for name, arr in self.data.items()
         }
         coords = {axis: (axis, getattr(self, axis), {"units": "1", "long_name": AXES[axis]}) for axis in AXES}
-        from .storage import flat_metadata
+        return xr.Dataset(data_vars, coords=coords, attrs=storage.flat_metadata(self.metadata))
 
-        return xr.Dataset(data_vars, coords=coords, attrs=flat_metadata(self.metadata))
-
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the atlas to ``path``: HDF5 (netCDF-4 compatible) for ``.h5``/``.nc``, or
         numpy's ``.npz``. The file appears whole or not at all."""
-        from .storage import save
-
-        save(self, path)
+        storage.save(self, path)
 
     @classmethod
-    def load(cls, path) -> Atlas:
+    def load(cls, path: str | os.PathLike[str]) -> Atlas:
         """Reads an atlas written by :meth:`save`."""
-        from .storage import load
-
-        return load(path)
+        return cls(*storage.load(path))

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import operator
+from typing import Any, TypedDict, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .configuration import Configuration, LumpedEquilibrium
@@ -13,7 +15,19 @@ from .configuration import Configuration, LumpedEquilibrium
 PAPER_STIFFNESS = 8.49079e6
 
 
-def _count(name: str, value, lo: int) -> int:
+class Forward(TypedDict):
+    """The forward map on arrays (:meth:`Chain.forward`), each of the points' shape."""
+
+    r: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    h: NDArray[np.float64]
+    T: NDArray[np.float64]
+    max_tension: NDArray[np.float64]
+    crossings: NDArray[np.int64]
+    lobes: NDArray[np.int64]
+
+
+def _count(name: str, value: Any, lo: int) -> int:
     """An integer parameter ``>= lo``, or a ValueError naming it."""
     try:
         n = operator.index(value)
@@ -24,7 +38,9 @@ def _count(name: str, value, lo: int) -> int:
     return n
 
 
-def _points(Lbar, Tbar, c, threads):
+def _points(
+    Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, threads: int | None
+) -> tuple[tuple[int, ...], tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], int | None]:
     """The broadcast shape of ``Lbar, Tbar, c``, the three flattened, and the checked thread count."""
     try:
         arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (Lbar, Tbar, c)))
@@ -33,7 +49,8 @@ def _points(Lbar, Tbar, c, threads):
         raise ValueError(f"Lbar, Tbar, c do not broadcast together: shapes {shapes}") from None
     if threads is not None:
         threads = _count("threads", threads, 1)
-    return arrays[0].shape, [np.ascontiguousarray(a).ravel() for a in arrays], threads
+    L, T, C = (np.ascontiguousarray(a).ravel() for a in arrays)
+    return arrays[0].shape, (L, T, C), threads
 
 
 class Chain:
@@ -66,7 +83,13 @@ class Chain:
     True
     """
 
-    def __init__(self, length=0.5, density=0.0554054, diameter=0.002, g=9.81, fixed_end="bottom"):
+    length: float
+    density: float
+    diameter: float
+    g: float
+    fixed_end: str
+
+    def __init__(self, length: float = 0.5, density: float = 0.0554054, diameter: float = 0.002, g: float = 9.81, fixed_end: str = "bottom") -> None:
         self._core = _core.Chain(float(length), float(density), float(diameter), float(g), str(fixed_end))
         self.length = float(length)
         self.density = float(density)
@@ -84,7 +107,7 @@ class Chain:
         """``L omega^2 / g`` for a rotation speed ``omega`` (rad/s)."""
         return self._core.lbar(float(omega))
 
-    def configuration(self, Lbar, Tbar, c, n_points=201, rtol=1e-10, atol=1e-12) -> Configuration:
+    def configuration(self, Lbar: float, Tbar: float, c: float, n_points: int = 201, rtol: float = 1e-10, atol: float = 1e-12) -> Configuration:
         """The steady configuration at the cube point ``(Lbar, Tbar, c)``.
 
         The shape is integrated from the fixed end with adaptive Dormand–Prince 8(5,3) steps (DOP853)
@@ -99,7 +122,9 @@ class Chain:
         d = self._core.configuration(float(Lbar), float(Tbar), float(c), n, float(rtol), float(atol))
         return Configuration(Lbar=float(Lbar), Tbar=float(Tbar), c=float(c), **d)
 
-    def forward(self, Lbar, Tbar, c, rtol=1e-10, atol=1e-12, threads=None) -> dict[str, np.ndarray]:
+    def forward(
+        self, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, rtol: float = 1e-10, atol: float = 1e-12, threads: int | None = None
+    ) -> Forward:
         """The forward map on arrays, in parallel and without the GIL.
 
         ``Lbar``, ``Tbar`` and ``c`` broadcast against each other. Returns a dict of arrays
@@ -113,9 +138,11 @@ class Chain:
         """
         shape, flat, threads = _points(Lbar, Tbar, c, threads)
         out = self._core.forward(*flat, float(rtol), float(atol), threads)
-        return {k: v.reshape(shape) for k, v in out.items()}
+        return cast(Forward, {k: v.reshape(shape) for k, v in out.items()})
 
-    def fold_determinant(self, Lbar, Tbar, c, rtol=1e-10, atol=1e-12, threads=None) -> np.ndarray:
+    def fold_determinant(
+        self, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, rtol: float = 1e-10, atol: float = 1e-12, threads: int | None = None
+    ) -> NDArray[np.float64]:
         """``det d(r, h) / d(Tbar, c)`` at fixed ``Lbar`` (m^2), from the variational
         equations, on arrays that broadcast as in :meth:`forward`.
 
@@ -131,7 +158,18 @@ class Chain:
         shape, flat, threads = _points(Lbar, Tbar, c, threads)
         return self._core.fold_determinant(*flat, float(rtol), float(atol), threads).reshape(shape)
 
-    def shoot(self, r, omega, c, Tbar_min=1e-3, Tbar_max=21.0, n_scan=240, n_points=201, rtol=1e-10, atol=1e-12):
+    def shoot(
+        self,
+        r: float,
+        omega: float,
+        c: float,
+        Tbar_min: float = 1e-3,
+        Tbar_max: float = 21.0,
+        n_scan: int = 240,
+        n_points: int = 201,
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+    ) -> list[Configuration]:
         """The paper's shooting method: every configuration with signed attachment radius
         ``r`` (m) at rotation speed ``omega`` (rad/s) and bottom slope ``c``, with ``Tbar``
         in ``[Tbar_min, Tbar_max]``, sorted by ``Tbar``.
@@ -152,18 +190,18 @@ class Chain:
 
     def solve_controls(
         self,
-        r,
-        omega,
-        h,
-        Tbar_min=1e-3,
-        Tbar_max=21.0,
-        c_min=1e-3,
-        c_max=0.999,
-        grid=(64, 48),
-        n_points=201,
-        rtol=1e-10,
-        atol=1e-12,
-    ):
+        r: float,
+        omega: float,
+        h: float,
+        Tbar_min: float = 1e-3,
+        Tbar_max: float = 21.0,
+        c_min: float = 1e-3,
+        c_max: float = 0.999,
+        grid: tuple[int, int] = (64, 48),
+        n_points: int = 201,
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+    ) -> list[Configuration]:
         """Inverse kinematics: every configuration in the box
         ``[Tbar_min, Tbar_max] x [c_min, c_max]`` that the robot controls produce: the top
         end at radius ``abs(r)`` (m) and height ``h`` (m), turning at ``omega`` (rad/s).
@@ -197,7 +235,9 @@ class Chain:
         )
         return [self.configuration(l, t, cc, n_points, rtol, atol) for l, t, cc in pts]
 
-    def lumped(self, Lbar, Tbar, c, links=10, stiffness=PAPER_STIFFNESS, mass="points") -> LumpedEquilibrium:
+    def lumped(
+        self, Lbar: float, Tbar: float, c: float, links: int = 10, stiffness: float = PAPER_STIFFNESS, mass: str = "points"
+    ) -> LumpedEquilibrium:
         """The drag-free equilibrium of the ``links``-link lumped model (link mass
         ``mu L / links``, link stiffness ``stiffness`` in N/m) at ``(Lbar, Tbar, c)``, its
         link masses at the nodes (``mass="points"``) or along rigid rods (``"rods"``, see

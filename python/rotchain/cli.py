@@ -8,16 +8,28 @@ import os
 import pathlib
 import sys
 import time
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import __version__, plots
-from ._core import ConvergenceError
+from . import plots
+from ._core import ConvergenceError, __version__
 from .chain import PAPER_STIFFNESS, Chain
 from .modes import first_modes
 from .simulation import ENGINES, LINK_MODELS
 from .stability import MASSES, Air, LumpedModel
 from .sweep import sweep
+
+if TYPE_CHECKING:
+    from .configuration import Configuration
+    from .manipulator import Manipulator
+    from .planner import Plan, Target
+    from .simulation import Simulation
+
+#: A hold of the chain that a run reports on: label, start (s), end (s), and the planned
+#: configuration ``(Lbar, Tbar, c)`` to judge it against, if any.
+_Hold = tuple[str, float, float, Sequence[float] | None]
 
 ROBOTS = ("paper", "free")
 
@@ -29,7 +41,7 @@ ROBOTS = ("paper", "free")
 #: paper's sweep at its 10 point-mass links (its Tbar axis starts at 0, outside the open
 #: cube, so the 50 points here are its spacing from 0.42 on), with a check at 20 links.
 _CUBE = {"Lbar": (1.0, 40.0), "Tbar": (0.42, 21.0), "c": (0.01, 0.999)}
-PRESETS = {
+PRESETS: dict[str, dict[str, Any]] = {
     "paper": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "points", "convergence": 500},
     "default": {**_CUBE, "grid": (30, 30, 30), "links": 10, "mass": "rods", "converge": True, "min_links": 5},
     "converged": {**_CUBE, "grid": (50, 50, 50), "links": 10, "mass": "rods", "converge": True, "min_links": 5},
@@ -45,18 +57,18 @@ def _chain_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--fixed-end", choices=("bottom", "top"), default="bottom", help="which end is fixed on the axis")
 
 
-def _chain(args) -> Chain:
+def _chain(args: argparse.Namespace) -> Chain:
     return Chain(args.length, args.density, args.diameter, args.g, args.fixed_end)
 
 
-def _table(rows, header) -> str:
+def _table(rows: Sequence[Sequence[object]], header: Sequence[str]) -> str:
     cells = [header] + [[str(x) for x in r] for r in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(header))]
     line = lambda r: "  ".join(x.rjust(w) for x, w in zip(r, widths))  # noqa: E731
     return "\n".join([line(cells[0]), line(["-" * w for w in widths])] + [line(r) for r in cells[1:]])
 
 
-def _shapes(args) -> int:
+def _shapes(args: argparse.Namespace) -> int:
     chain = _chain(args)
     configs = first_modes(chain, modes=args.modes, Tbar=args.Tbar, c=args.c, Lbar_max=args.Lbar_max)
     lumped = [chain.lumped(q.Lbar, q.Tbar, q.c, links=args.links, stiffness=PAPER_STIFFNESS) for q in configs]
@@ -88,10 +100,11 @@ def _shapes(args) -> int:
     return 0
 
 
-def _atlas(args) -> int:
+def _atlas(args: argparse.Namespace) -> int:
     preset = PRESETS[args.preset]
     grid = args.grid or preset["grid"]
-    axes = {name: np.linspace(*(getattr(args, name) or preset[name]), n) for name, n in zip(("Lbar", "Tbar", "c"), grid)}
+    ranges = {name: getattr(args, name) or preset[name] for name in ("Lbar", "Tbar", "c")}
+    axes = {name: np.linspace(ranges[name][0], ranges[name][1], n) for name, n in zip(ranges, grid)}
     links = args.links or preset["links"]
     mass = args.mass or preset["mass"]
     # Asking for a check at twice the links asks for an atlas of fixed links.
@@ -141,7 +154,7 @@ def _atlas(args) -> int:
     return 0
 
 
-def _target(text: str):
+def _target(text: str) -> Target:
     """``rest``, ``lobes=K``, ``crossings=K`` or ``Lbar,Tbar,c``."""
     from .planner import Mode
 
@@ -160,13 +173,13 @@ def _target(text: str):
     return (L, T, c)
 
 
-def _robot(name: str):
+def _robot(name: str) -> Manipulator:
     from .manipulator import Manipulator
 
     return Manipulator.paper() if name == "paper" else Manipulator()
 
 
-def _plan(args) -> int:
+def _plan(args: argparse.Namespace) -> int:
     from .atlas import Atlas
     from .planner import plan
 
@@ -178,7 +191,9 @@ def _plan(args) -> int:
                   transient=args.transient, nodes=args.nodes, neighbours=args.neighbours, hold=args.hold, max_rounds=args.max_rounds,
                   dynamic=args.dynamic, runs=args.runs)
     took = time.perf_counter() - began
-    checked = sum(1 for _, _, d in result.graph.edges(data=True) if "valid" in d)
+    graph = result.graph
+    assert graph is not None  # a plan just made has its search graph
+    checked = sum(1 for _, _, d in graph.edges(data=True) if "valid" in d)
     if not result.found:
         print(f"no plan ({took:.1f} s): {result.reason}")
         if args.figures:
@@ -188,7 +203,7 @@ def _plan(args) -> int:
     result.save(args.output)
     dynamic = {d["waypoint"]: d for d in result.dynamic}
 
-    def leg(k):
+    def leg(k: int) -> str:
         if k in dynamic:
             v = dynamic[k]["verdicts"][-1]
             return f"dynamic: {v['success']:.0%} of {v['runs']} runs settle at {v['links']} links"
@@ -198,7 +213,7 @@ def _plan(args) -> int:
             for k, (name, w) in enumerate(zip(plots._letters(len(result.waypoints)), result.waypoints))]
     print(_table(rows, ["waypoint", "Lbar", "Tbar", "c", "", "max lambda on the leg [1/s]"]))
     print(f"\nduration {result.duration:.1f} s (holds {args.hold:g} s at each goal), largest lambda_max on a quasi-static leg {np.nanmax(result.edge_lambda):.2e} 1/s")
-    print(f"planned in {took:.1f} s; {checked} of {result.graph.number_of_edges()} candidate legs checked by continuation")
+    print(f"planned in {took:.1f} s; {checked} of {graph.number_of_edges()} candidate legs checked by continuation")
     print(f"written: {args.output}")
     if args.figures:
         paths = [
@@ -209,11 +224,13 @@ def _plan(args) -> int:
     return 0
 
 
-def _holds_of_plan(p, sim):
+def _holds_of_plan(p: Plan, sim: Simulation) -> list[_Hold]:
     """The plan's goal holds: (label, start, end, planned configuration)."""
     tr = p.trajectory
+    if tr is None:
+        return []
     moving = np.abs(tr["r_dot"]) + np.abs(tr["omega_dot"]) + np.abs(tr["h_dot"]) > 0
-    out = []
+    out: list[_Hold] = []
     for k, tg in zip(p.goals, tr["waypoint_times"][p.goals]):
         # The robot holds the goal until it moves on (or to the end).
         after = np.flatnonzero((tr["t"] > tg) & moving)
@@ -221,7 +238,7 @@ def _holds_of_plan(p, sim):
     return out
 
 
-def _hold_line(sim, chain, label, t0, t1, config) -> str:
+def _hold_line(sim: Simulation, chain: Chain, label: str, t0: float, t1: float, config: Sequence[float] | None) -> str:
     """What the chain did during a hold: its modes and, against the planned configuration,
     its median distance from that shape in its own plane."""
     from .planar_modes import planar_modes, steady_distance
@@ -231,7 +248,8 @@ def _hold_line(sim, chain, label, t0, t1, config) -> str:
     common = sorted(set(pairs), key=pairs.count, reverse=True)[:3]
     text = f"{label}, t = {t0:.1f} to {t1:.1f} s: "
     if config is not None:
-        q = chain.configuration(*config)
+        Lbar, Tbar, c = config
+        q = chain.configuration(Lbar, Tbar, c)
         d, _ = steady_distance(chain, planar_modes(sim.positions[held]), [q])
         text += f"planned crossings {q.crossings}, lobes {q.lobes}; "
     text += "simulated " + ", ".join(f"{c} crossings {lo} lobes {pairs.count((c, lo)) / len(pairs):.0%}" for c, lo in common)
@@ -240,12 +258,11 @@ def _hold_line(sim, chain, label, t0, t1, config) -> str:
     return text
 
 
-def _experiment(args):
-    """The model, start, trajectory and holds of the run that the arguments ask for."""
-    from .chain import Chain
+def _experiment(args: argparse.Namespace) -> tuple[LumpedModel, Configuration | Sequence[float], Mapping[str, Any], Plan | None, list[_Hold]]:
+    """The model, start, trajectory and plan (if any) of the run that the arguments ask
+    for, and the holds of the paper's experiment (a plan's follow from the run)."""
     from .paper import paper_experiment, paper_start
-    from .planner import Plan, model_of
-    from .stability import LumpedModel
+    from .planner import Plan
 
     if args.paper_experiment:
         if args.plan:
@@ -253,7 +270,7 @@ def _experiment(args):
         model = LumpedModel(Chain(), links=args.links or 40)
         traj = paper_experiment()
         kt, kl = traj["knot_t"], traj["knot_label"]
-        holds = [(f"hold at {kl[i]}", kt[i], kt[i + 1], None) for i in range(len(kt) - 1) if kl[i] and kl[i] == kl[i + 1]]
+        holds: list[_Hold] = [(f"hold at {kl[i]}", kt[i], kt[i + 1], None) for i in range(len(kt) - 1) if kl[i] and kl[i] == kl[i + 1]]
         # The final hold is judged against the S that has the final controls.
         holds[-1] = holds[-1][:3] + (_experiment_goal(model),)
         return model, paper_start(model.chain), traj, None, holds
@@ -262,23 +279,24 @@ def _experiment(args):
     p = Plan.load(args.plan)
     if not p.found or p.trajectory is None or p.model is None:
         raise ValueError(f"{args.plan!r} holds no executable plan")
-    model = model_of(p.model)
+    model = LumpedModel.from_metadata(p.model)
     if args.links:
         model = model.with_links(args.links)
-    return model, p.waypoints[0], p.trajectory, p, None
+    return model, p.waypoints[0], p.trajectory, p, []
 
 
-def _ensemble(args, model, start, traj, p, holds):
+def _ensemble(args: argparse.Namespace, model: LumpedModel, start: Configuration | Sequence[float], traj: Mapping[str, Any], holds: list[_Hold]) -> None:
     """Judges the final hold by an ensemble of perturbed runs of the same trajectory."""
     from .dynamic import MODE_SHARE, NEAR, verdict
 
     label, t0, t1, goal = holds[-1]
+    assert goal is not None  # the final hold, a plan's or the experiment's, has its configuration
     v = verdict(model, start, traj, goal, (t0, t1), args.runs)
     print(f"ensemble of {v.runs} perturbed runs at {v.links} links: {v.success:.0%} settle in the {label} "
           f"(in its mode {MODE_SHARE:.0%} of the time, within {NEAR:.0%} of its radius at the median); median distance {v.distance:.0%} of the radius")
 
 
-def _experiment_goal(model):
+def _experiment_goal(model: LumpedModel) -> tuple[float, float, float]:
     """The S-configuration with the paper's final controls, where its chain ends."""
     from .paper import paper_experiment
 
@@ -287,20 +305,20 @@ def _experiment_goal(model):
     return next((q.Lbar, q.Tbar, q.c) for q in found if (q.crossings, q.lobes) == (1, 2))
 
 
-def _simulate(args) -> int:
+def _simulate(args: argparse.Namespace) -> int:
     from .simulation import simulate
 
     model, start, traj, p, holds = _experiment(args)
     sim = simulate(model, start, traj, output_dt=args.output_dt, link_model=args.link_model, engine=args.engine)
     holds = _holds_of_plan(p, sim) if p is not None else holds
     out = pathlib.Path(args.output)
-    planned = sim.distance is not None
-    extra = {"distance": sim.distance} if planned else {}
+    extra = {"distance": sim.distance} if sim.distance is not None else {}
     np.savez_compressed(out, t=sim.t, positions=sim.positions, rotating=sim.rotating, crossings=sim.crossings,
-                        lobes=sim.lobes, out_of_plane=sim.out_of_plane, energy=sim.energy, max_stretch=sim.max_stretch, **extra)
+                        lobes=sim.lobes, out_of_plane=sim.out_of_plane, energy=sim.energy, max_stretch=sim.max_stretch,
+                        **extra)  # type: ignore[arg-type]  # numpy's stubs read any keyword as allow_pickle
     print(f"simulated {sim.t[-1]:.1f} s at {model.links} links ({sim.link_model}, {sim.engine}, step {sim.dt:.2e} s); "
           f"largest link length error {sim.max_stretch.max():.1e}")
-    if planned:
+    if sim.distance is not None:
         print(f"largest distance from the plan {1e3 * np.nanmax(sim.distance):.1f} mm, off the dynamic legs")
     for label, t0, t1, config in holds:
         print(_hold_line(sim, model.chain, label, t0, t1, config))
@@ -311,7 +329,7 @@ def _simulate(args) -> int:
         mjcf(model, traj, start=start, path=args.mjcf)
         print(f"written: {args.mjcf} (the chain and trajectory as MJCF)")
     if args.runs > 1:
-        _ensemble(args, model, start, traj, p, holds)
+        _ensemble(args, model, start, traj, holds)
     if args.figures:
         marks = [h[1] for h in holds]
         paths = [
@@ -323,10 +341,8 @@ def _simulate(args) -> int:
     return 0
 
 
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rotchain", description="Rotating chain with bottom end fixed: shapes, stability, planning.")
-    p.add_argument("--version", action="version", version=f"rotchain {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
+def _shapes_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The options of ``rotchain shapes``."""
     s = sub.add_parser("shapes", help="table and figure of the first rotation modes")
     _chain_options(s)
     s.add_argument("--modes", type=int, default=4, help="how many modes (crossings 0, 1, ...)")
@@ -336,6 +352,10 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--links", type=int, default=10, help="links of the lumped model drawn beside the shapes")
     s.add_argument("-o", "--output", default="shapes.png", help="PNG file for the figure")
     s.set_defaults(run=_shapes)
+
+
+def _atlas_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The options of ``rotchain atlas``."""
     a = sub.add_parser("atlas", help="sweep the cube for stability, write the atlas and its figures")
     _chain_options(a)
     a.add_argument("--preset", choices=sorted(PRESETS), default="default", help="grid, links and check (see the README)")
@@ -361,6 +381,10 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("-o", "--output", required=True, help="atlas file: .h5 (netCDF-4 layout) or .npz")
     a.add_argument("--figures", metavar="DIR", help="directory for the PNG figures")
     a.set_defaults(run=_atlas)
+
+
+def _plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The options of ``rotchain plan``."""
     pl = sub.add_parser("plan", help="plan a manipulation over an atlas")
     pl.add_argument("--atlas", required=True, help="atlas file from rotchain atlas")
     pl.add_argument("--start", default="rest", help="rest, lobes=K, crossings=K or Lbar,Tbar,c")
@@ -379,6 +403,10 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument("-o", "--output", required=True, help="plan file (JSON)")
     pl.add_argument("--figures", metavar="DIR")
     pl.set_defaults(run=_plan)
+
+
+def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The options of ``rotchain simulate``."""
     si = sub.add_parser("simulate", help="simulate a plan's execution in the time domain")
     si.add_argument("plan", nargs="?", help="plan file from rotchain plan")
     si.add_argument("--paper-experiment", action="store_true", help="run the paper's own control history on the paper's chain instead of a plan")
@@ -391,10 +419,21 @@ def parser() -> argparse.ArgumentParser:
     si.add_argument("-o", "--output", required=True, help="run file (.npz)")
     si.add_argument("--figures", metavar="DIR")
     si.set_defaults(run=_simulate)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line's parser: a subcommand each for shapes, atlases, plans and runs."""
+    p = argparse.ArgumentParser(prog="rotchain", description="Rotating chain with bottom end fixed: shapes, stability, planning.")
+    p.add_argument("--version", action="version", version=f"rotchain {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    _shapes_parser(sub)
+    _atlas_parser(sub)
+    _plan_parser(sub)
+    _simulate_parser(sub)
     return p
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.run(args)

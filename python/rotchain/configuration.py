@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,10 +51,10 @@ class Configuration:
     crossings: int
     lobes: int
     max_tension: float
-    s: np.ndarray
-    rho: np.ndarray
-    z: np.ndarray
-    tension: np.ndarray
+    s: NDArray[np.float64]
+    rho: NDArray[np.float64]
+    z: NDArray[np.float64]
+    tension: NDArray[np.float64]
 
     @property
     def controls(self) -> tuple[float, float, float]:
@@ -89,8 +90,8 @@ class LumpedEquilibrium:
         level, about 1e-12, for an exact equilibrium).
     """
 
-    positions: np.ndarray
-    tensions: np.ndarray
+    positions: NDArray[np.float64]
+    tensions: NDArray[np.float64]
     mass: float
     rest_length: float
     omega: float
@@ -102,7 +103,7 @@ class LumpedEquilibrium:
         return len(self.tensions)
 
     @property
-    def top(self) -> np.ndarray:
+    def top(self) -> NDArray[np.float64]:
         """Position of the top node (m)."""
         return self.positions[-1]
 

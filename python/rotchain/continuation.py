@@ -3,12 +3,18 @@ chain along, and where it ends."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .chain import Chain
 from .configuration import Configuration
+
+if TYPE_CHECKING:
+    from .stability import LumpedModel
 
 #: How a followed path can end.
 OUTCOMES = ("reached", "fold", "left the cube")
@@ -36,14 +42,14 @@ class Branch:
         ``"left the cube"``.
     """
 
-    t: np.ndarray
-    Lbar: np.ndarray
-    Tbar: np.ndarray
-    c: np.ndarray
-    r: np.ndarray
-    omega: np.ndarray
-    h: np.ndarray
-    lambda_max: np.ndarray | None
+    t: NDArray[np.float64]
+    Lbar: NDArray[np.float64]
+    Tbar: NDArray[np.float64]
+    c: NDArray[np.float64]
+    r: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    h: NDArray[np.float64]
+    lambda_max: NDArray[np.float64] | None
     outcome: str
 
     @property
@@ -52,7 +58,28 @@ class Branch:
         return float(self.Lbar[-1]), float(self.Tbar[-1]), float(self.c[-1])
 
 
-def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=21.0, rtol=1e-10, atol=1e-12) -> Branch:
+class EdgeChecks(TypedDict):
+    """The planner's edge checks (:func:`check_edges`), one entry per edge."""
+
+    outcome: list[str]
+    end: NDArray[np.float64]
+    max_lambda: NDArray[np.float64]
+    points: NDArray[np.int64]
+    lag_gain: NDArray[np.float64]
+    transient_gain: NDArray[np.float64]
+    slowest: NDArray[np.float64]
+
+
+def follow(
+    chain: Chain,
+    start: Configuration | Sequence[float],
+    waypoints: ArrayLike,
+    model: LumpedModel | None = None,
+    max_step: float = 0.02,
+    Tbar_max: float = 21.0,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> Branch:
     """Follows the branch of steady configurations through ``start`` (a
     :class:`~rotchain.Configuration` or ``(Lbar, Tbar, c)``) while the robot's controls move
     linearly from the start's own ``(r, omega, h)`` through ``waypoints`` (rows of
@@ -74,24 +101,35 @@ def follow(chain: Chain, start, waypoints, model=None, max_step=0.02, Tbar_max=2
     """
     if isinstance(start, Configuration):
         start = (start.Lbar, start.Tbar, start.c)
+    Lbar, Tbar, c = (float(x) for x in start)
     try:
         rows = [tuple(float(x) for x in w) for w in np.atleast_2d(np.asarray(waypoints, dtype=np.float64))]
     except (TypeError, ValueError):
         raise ValueError(f"waypoints = {waypoints!r} is not a sequence of (r, omega, h)") from None
     if any(len(w) != 3 for w in rows):
         raise ValueError("waypoints must be rows of (r, omega, h)")
-    t, L, T, c, outcome = chain._core.follow(
-        *(float(x) for x in start), rows, float(max_step), 1e-7 * float(max_step), float(Tbar_max), float(rtol), float(atol)
+    t, Ls, Ts, cs, outcome = chain._core.follow(
+        Lbar, Tbar, c, rows, float(max_step), 1e-7 * float(max_step), float(Tbar_max), float(rtol), float(atol)
     )
-    L, T, c = (np.asarray(a) for a in (L, T, c))
-    q = chain.forward(L, T, c, rtol=rtol, atol=atol)
+    L, T, C = (np.asarray(a) for a in (Ls, Ts, cs))
+    q = chain.forward(L, T, C, rtol=rtol, atol=atol)
     lam = None
     if model is not None:
-        lam = np.array([model.lambda_max(*p) for p in zip(L, T, c)])
-    return Branch(np.asarray(t), L, T, c, q["r"], q["omega"], q["h"], lam, outcome)
+        lam = np.array([model.lambda_max(*p) for p in zip(L, T, C)])
+    return Branch(np.asarray(t), L, T, C, q["r"], q["omega"], q["h"], lam, outcome)
 
 
-def check_edges(model, starts, targets, max_step=0.02, Tbar_max=21.0, threads=None, rtol=1e-10, atol=1e-12, give_up_above=np.inf) -> dict:
+def check_edges(
+    model: LumpedModel,
+    starts: ArrayLike,
+    targets: ArrayLike,
+    max_step: float = 0.02,
+    Tbar_max: float = 21.0,
+    threads: int | None = None,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    give_up_above: float = np.inf,
+) -> EdgeChecks:
     """The planner's expensive edge check, for many edges in parallel (Rust, without the
     GIL): from each configuration ``starts[i]`` (rows ``(Lbar, Tbar, c)``) the controls move
     straight to ``targets[i]`` (rows ``(r, omega, h)``, ``r`` signed as in :func:`follow`),

@@ -16,55 +16,45 @@ import json
 import os
 import pathlib
 import tempfile
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .stability import Air, LumpedModel
+from .stability import LumpedModel
+
+if TYPE_CHECKING:
+    from dask.distributed import Client
 
 #: What the store's ``grid.json`` must match for its chunks to be reused.
 _STORE_FORMAT = "rotchain-atlas-chunks"
 
+#: The options of the sweep, passed to its records function as they are.
+Options = TypeVar("Options", bound=Mapping[str, Any])
 
-def _spec(model: LumpedModel) -> dict:
-    """The model as plain data, rebuilt on each worker (the Rust objects do not pickle)."""
-    ch = model.chain
-    return {
-        "chain": [ch.length, ch.density, ch.diameter, ch.g, ch.fixed_end],
-        "links": model.links,
-        "stiffness": model.stiffness,
-        "air": None if model.air is None else [model.air.density, model.air.c_f, model.air.c_n],
-        "equilibrium": model.equilibrium_kind,
-        "eigensolver": model.eigensolver,
-        "mass": model.mass,
-    }
+_Flat = NDArray[np.float64]
 
-
-def _model(spec: dict) -> LumpedModel:
-    from .chain import Chain
-
-    air = None if spec["air"] is None else Air(*spec["air"])
-    return LumpedModel(
-        Chain(*spec["chain"]), links=spec["links"], stiffness=spec["stiffness"], air=air, equilibrium=spec["equilibrium"], eigensolver=spec["eigensolver"],
-        mass=spec.get("mass", "points"),
-    )
+#: The Rust sweep of flat points ``L, T, C``: ``records(model, L, T, C, options)``, a dict
+#: of arrays (:func:`rotchain.sweep.records`).
+Records = Callable[[LumpedModel, _Flat, _Flat, _Flat, Options], dict[str, NDArray[Any]]]
 
 
 def _chunk_path(store: pathlib.Path, k: int) -> pathlib.Path:
     return store / f"chunk-{k:06d}.npz"
 
 
-def _compute_chunk(spec: dict, axes, start: int, stop: int, options: dict, store: str, k: int) -> int:
-    """One chunk, on a worker: the Rust sweep of flat points ``start:stop``, to its file."""
-    from .sweep import records
-
+def _compute_chunk(records: Records[Options], spec: Mapping[str, Any], axes: Sequence[Sequence[float]], start: int, stop: int, options: Options, store: str, k: int) -> int:
+    """One chunk, on a worker: ``records`` of flat points ``start:stop`` of the model
+    ``spec`` (its metadata: the Rust objects do not pickle), to the chunk's file."""
     grids = np.meshgrid(*(np.asarray(a) for a in axes), indexing="ij")
     L, T, C = (np.ascontiguousarray(g.ravel()[start:stop]) for g in grids)
-    out = records(_model(spec), L, T, C, options)
+    out = records(LumpedModel.from_metadata(spec), L, T, C, options)
     target = _chunk_path(pathlib.Path(store), k)
     fd, tmp = tempfile.mkstemp(dir=store, prefix=f".{target.name}.", suffix=".part")
     try:
         with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **out)
+            np.savez(fh, **out)  # type: ignore[arg-type]  # numpy's stubs read any keyword as allow_pickle
         os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
@@ -73,19 +63,29 @@ def _compute_chunk(spec: dict, axes, start: int, stop: int, options: dict, store
     return k
 
 
-def run_chunks(client, model: LumpedModel, axes, options: dict, store, chunk: int, progress: bool):
-    """The records of the grid ``axes`` (see :func:`rotchain.sweep`, which checks the
-    arguments and calls this for ``client=``), computed by the Dask cluster of ``client`` in
-    chunks of ``chunk`` points written to the directory ``store``. ``store`` is created if
-    needed and must be reachable from every worker, as a shared file system is. Chunks
-    already in the store are not recomputed; a store made for another grid or model is
-    refused. Returns the flat records and a summary of the run."""
+def run_chunks(
+    client: Client,
+    model: LumpedModel,
+    records: Records[Options],
+    axes: Sequence[NDArray[np.float64]],
+    options: Options,
+    store: str | os.PathLike[str],
+    chunk: int,
+    progress: bool,
+) -> tuple[dict[str, NDArray[Any]], dict[str, int]]:
+    """``records`` (the Rust sweep of flat points, with ``options``) of the grid ``axes``
+    (see :func:`rotchain.sweep`, which checks the arguments and calls this for
+    ``client=``), computed by the Dask cluster of ``client`` in chunks of ``chunk`` points
+    written to the directory ``store``. ``store`` is created if needed and must be
+    reachable from every worker, as a shared file system is. Chunks already in the store
+    are not recomputed; a store made for another grid or model is refused. Returns the
+    flat records and a summary of the run."""
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
 
     store = pathlib.Path(store)
     store.mkdir(parents=True, exist_ok=True)
-    spec = _spec(model)
+    spec = model.to_metadata()
     axes_list = [a.tolist() for a in axes]
     description = {"format": _STORE_FORMAT, "model": spec, "axes": axes_list, "chunk": chunk,
                    "options": {k: v for k, v in options.items() if k != "threads"}}
@@ -99,7 +99,7 @@ def run_chunks(client, model: LumpedModel, axes, options: dict, store, chunk: in
     count = -(-n // chunk)
     todo = [k for k in range(count) if not _chunk_path(store, k).exists()]
     # A task whose worker dies is rescheduled by Dask; retries cover tasks that fail with it.
-    futures = [client.submit(_compute_chunk, spec, axes_list, k * chunk, min(n, (k + 1) * chunk), options, str(store), k, retries=3, pure=False)
+    futures = [client.submit(_compute_chunk, records, spec, axes_list, k * chunk, min(n, (k + 1) * chunk), options, str(store), k, retries=3, pure=False)
                for k in todo]
     with tqdm(total=count, initial=count - len(todo), unit="chunk", disable=not progress, desc="sweep") as bar:
         for future in as_completed(futures):

@@ -16,15 +16,25 @@ spends ``MODE_SHARE`` of the hold in the goal's mode at a median distance of at 
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._core import ConvergenceError
-from .manipulator import Manipulator
+from .configuration import Configuration
+from .manipulator import Manipulator, Trajectory
 from .planar_modes import planar_modes, steady_distance
 from .simulation import Perturbation, simulate_ensemble
 from .stability import LumpedModel
+
+if TYPE_CHECKING:
+    from .atlas import Atlas
+
+#: A configuration ``(Lbar, Tbar, c)``.
+Point = tuple[float, float, float]
 
 #: Share of a run's hold it must spend in the goal's mode to count as settled.
 MODE_SHARE = 0.9
@@ -72,14 +82,14 @@ class DynamicLeg:
     ``pace`` how many times slower than the robot's limits it runs, and ``verdicts`` the
     ensembles that judged it, the last the final one."""
 
-    launch: tuple
-    goal: tuple
-    controls: list
+    launch: Point
+    goal: Point
+    controls: list[tuple[float, ...]]
     pace: float = 1.0
-    verdicts: list = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
 
 
-def leg_trajectory(robot: Manipulator, controls, hold: float, pace: float = 1.0) -> dict:
+def leg_trajectory(robot: Manipulator, controls: Sequence[Sequence[float]], hold: float, pace: float = 1.0) -> Trajectory:
     """The timed controls of a leg through ``controls`` (signed ``r``), at the robot's
     rate and acceleration limits slowed ``pace`` times, holding the last ``hold``
     seconds."""
@@ -90,20 +100,27 @@ def leg_trajectory(robot: Manipulator, controls, hold: float, pace: float = 1.0)
     # Slower by pace: the moving part's times stretch, its rates shrink; the hold stays.
     arrive = float(traj["waypoint_times"][-1])
     t = traj["t"]
-    out = dict(traj, t=np.where(t <= arrive, t * pace, t + arrive * (pace - 1)), waypoint_times=traj["waypoint_times"] * pace)
-    for rate in ("r_dot", "omega_dot", "h_dot"):
-        out[rate] = traj[rate] / pace
-    return out
+    return {**traj, "t": np.where(t <= arrive, t * pace, t + arrive * (pace - 1)), "waypoint_times": traj["waypoint_times"] * pace,
+            "r_dot": traj["r_dot"] / pace, "omega_dot": traj["omega_dot"] / pace, "h_dot": traj["h_dot"] / pace}
 
 
-def feasible_path(robot: Manipulator, controls, samples: int = 64) -> bool:
+def feasible_path(robot: Manipulator, controls: Sequence[ArrayLike], samples: int = 64) -> bool:
     """Whether every control on the straight segments through ``controls`` is feasible."""
     s = np.linspace(0.0, 1.0, samples)[:, None]
     pts = np.concatenate([a + s * (b - a) for a, b in zip(np.asarray(controls[:-1]), np.asarray(controls[1:]))])
     return bool(robot.feasible(pts[:, 0], pts[:, 1], pts[:, 2]).all())
 
 
-def verdict(model: LumpedModel, start, trajectory, goal, window, runs: int, seed: int = 0, threads=None) -> Verdict:
+def verdict(
+    model: LumpedModel,
+    start: Configuration | Sequence[float],
+    trajectory: Mapping[str, Any],
+    goal: Sequence[float],
+    window: tuple[float, float],
+    runs: int,
+    seed: int = 0,
+    threads: int | None = None,
+) -> Verdict:
     """Runs an ensemble of ``trajectory`` from ``start`` on ``model`` (rods) and judges
     whether its runs settle at the configuration ``goal`` (``(Lbar, Tbar, c)``) during the
     time ``window`` (s) of the unperturbed trajectory."""
@@ -114,28 +131,30 @@ def verdict(model: LumpedModel, start, trajectory, goal, window, runs: int, seed
         # A perturbed run the integrator cannot follow (the chain yanked taut) is no leg
         # that settles robustly.
         return Verdict(0.0, float("inf"), runs, model.links)
-    goal = chain.configuration(*goal)
-    radius = float(np.abs(goal.rho).max())
+    Lbar, Tbar, c = goal
+    target = chain.configuration(Lbar, Tbar, c)
+    radius = float(np.abs(target.rho).max())
     settled, distances = [], []
     for run in ens.runs:
         sim = run.simulation
+        assert sim is not None  # frames=True keeps them
         inside = (sim.t >= window[0] * run.timing - 1e-9) & (sim.t <= window[1] * run.timing + 1e-9)
         modes = planar_modes(sim.positions[inside])
-        share = float(np.mean((modes.crossings == goal.crossings) & (modes.lobes == goal.lobes)))
-        d, _ = steady_distance(chain, modes, [goal])
+        share = float(np.mean((modes.crossings == target.crossings) & (modes.lobes == target.lobes)))
+        d, _ = steady_distance(chain, modes, [target])
         distances.append(float(np.median(d)) / radius)
         settled.append(share >= MODE_SHARE and distances[-1] <= NEAR)
     return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
 
 
-def judge(model: LumpedModel, leg: DynamicLeg, robot: Manipulator, hold: float, runs: int, seed: int = 0, threads=None) -> Verdict:
+def judge(model: LumpedModel, leg: DynamicLeg, robot: Manipulator, hold: float, runs: int, seed: int = 0, threads: int | None = None) -> Verdict:
     """The ensemble's verdict on ``leg`` over its final hold."""
     traj = leg_trajectory(robot, leg.controls, hold, leg.pace)
     end = float(traj["t"][-1])
     return verdict(model, leg.launch, traj, leg.goal, (end - hold, end), runs, seed, threads)
 
 
-def _slack(atlas, mask: np.ndarray) -> np.ndarray:
+def _slack(atlas: Atlas, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """``mask`` less the configurations whose top is too close to the chain's full reach
     for the perturbed controls: a rigid chain cannot be pulled longer."""
     length = float(atlas.metadata["chain"]["length"])
@@ -143,7 +162,7 @@ def _slack(atlas, mask: np.ndarray) -> np.ndarray:
     return mask & (length - top >= 2 * PERTURBATION.controls)
 
 
-def launches(atlas, reach: np.ndarray, count: int = 8) -> list:
+def launches(atlas: Atlas, reach: NDArray[np.bool_], count: int = 8) -> list[int]:
     """Up to ``count`` stable feasible configurations in ``reach`` nearest the straight
     chain (small ``|r|``, ``h`` near ``L``, with slack for the perturbed controls), one
     per band of rotation speed, the straightest first."""
@@ -158,7 +177,7 @@ def launches(atlas, reach: np.ndarray, count: int = 8) -> list:
     return sorted(best, key=lambda i: straight[np.flatnonzero(idx == i)[0]])
 
 
-def goals(atlas, mask: np.ndarray, count: int = 16) -> list:
+def goals(atlas: Atlas, mask: NDArray[np.bool_], count: int = 16) -> list[int]:
     """Up to ``count`` of the most stable configurations in ``mask`` (with slack for the
     perturbed controls), one per band of rotation speed."""
     idx = np.flatnonzero(_slack(atlas, mask).ravel())
@@ -169,7 +188,7 @@ def goals(atlas, mask: np.ndarray, count: int = 16) -> list:
     return sorted((idx[bands == b][np.argmin(lam[bands == b])] for b in np.unique(bands)), key=lambda i: atlas.lambda_max.ravel()[i])
 
 
-def routes(robot: Manipulator, a: np.ndarray, b: np.ndarray) -> list:
+def routes(robot: Manipulator, a: NDArray[np.float64], b: NDArray[np.float64]) -> list[list[NDArray[np.float64]]]:
     """Feasible control paths from ``a`` to ``b`` (signed controls): straight, or through
     one control that opens the radius out first (as the paper's route did, keeping the
     top off the robot's base while the chain comes down)."""
@@ -179,14 +198,14 @@ def routes(robot: Manipulator, a: np.ndarray, b: np.ndarray) -> list:
     return [c for c in candidates if feasible_path(robot, c)]
 
 
-def candidates(atlas, robot: Manipulator, reach: np.ndarray, mask: np.ndarray, skip=()) -> list:
+def candidates(atlas: Atlas, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], skip: Sequence[Point] = ()) -> list[DynamicLeg]:
     """The dynamic legs worth trying, from the launches in ``reach`` (less those in
     ``skip``) to the goals in ``mask``, in the order to try them: the most stable goals
     first (a leg's transients stay, so a goal deep in its stable region is the likeliest
     to hold them), and for each goal the shortest legs in control space first."""
     ctrl = lambda i: np.array([atlas.r.ravel()[i], atlas.omega.ravel()[i], atlas.h.ravel()[i]])  # noqa: E731
     shape = (len(atlas.Lbar), len(atlas.Tbar), len(atlas.c))
-    point = lambda i: tuple(float(axis[k]) for axis, k in zip((atlas.Lbar, atlas.Tbar, atlas.c), np.unravel_index(i, shape)))  # noqa: E731
+    point = lambda i: atlas.point(np.unravel_index(i, shape))  # noqa: E731
     scale = np.array([1e-2, 10.0, 1e-2])
     legs = []
     for rank, g in enumerate(goals(atlas, mask)):
@@ -199,8 +218,9 @@ def candidates(atlas, robot: Manipulator, reach: np.ndarray, mask: np.ndarray, s
     return [leg for _, leg in sorted(legs, key=lambda t: t[0])]
 
 
-def find(atlas, model: LumpedModel, robot: Manipulator, reach: np.ndarray, mask: np.ndarray, hold: float = 5.0, runs: int = 20,
-         links=(20, 40), budget: int = 150, seed: int = 0, threads=None, cache=None, skip=()):
+def find(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], hold: float = 5.0, runs: int = 20,
+         links: Sequence[int] = (20, 40), budget: int = 150, seed: int = 0, threads: int | None = None, cache: dict[Any, Verdict] | None = None,
+         skip: Sequence[Point] = ()) -> tuple[DynamicLeg | None, int]:
     """The first of the :func:`candidates` (at most ``budget`` of them) that passes its
     ensemble at ``links[0]`` links and again at ``links[1]``. Returns ``(leg, tried)``,
     the leg None when none passed. ``cache`` (a dict) keeps verdicts between calls."""

@@ -9,10 +9,19 @@ of the cube in which the determinant keeps its sign, however slowly and stably i
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import NDArray
+
+from .chain import _count
+from .stability import LumpedModel
+
+if TYPE_CHECKING:
+    from .atlas import Atlas
 
 
-def regions(atlas, samples=1, rtol=1e-10, atol=1e-12, threads=None) -> np.ndarray:
+def regions(atlas: Atlas, samples: int = 1, rtol: float = 1e-10, atol: float = 1e-12, threads: int | None = None) -> NDArray[np.int64]:
     """Labels (integers, the atlas's shape) of the regions of ``atlas``'s grid that folds
     bound. Neighbouring grid points (along each axis) share a region where the fold
     determinant of the atlas's chain keeps its sign at both and at ``samples`` points
@@ -34,19 +43,17 @@ def regions(atlas, samples=1, rtol=1e-10, atol=1e-12, threads=None) -> np.ndarra
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    from .chain import _count
-    from .planner import model_of
-
     samples = _count("samples", samples, 0)
-    chain = model_of(atlas).chain
+    chain = LumpedModel.from_metadata(atlas.metadata).chain
     axes = (atlas.Lbar, atlas.Tbar, atlas.c)
 
-    def sign(*grid):
-        return np.sign(chain.fold_determinant(*np.meshgrid(*grid, indexing="ij"), rtol=rtol, atol=atol, threads=threads))
+    def sign(*grid: NDArray[np.float64]) -> NDArray[np.float64]:
+        L, T, C = np.meshgrid(*grid, indexing="ij")
+        return np.sign(chain.fold_determinant(L, T, C, rtol=rtol, atol=atol, threads=threads))
 
     at = sign(*axes)
     index = np.arange(at.size).reshape(at.shape)
-    rows, cols = [], []
+    heads, tails = [], []
     for axis, values in enumerate(axes):
         # The grid's edges along this axis: kept where the sign holds at both ends and at
         # every sample between them.
@@ -57,9 +64,9 @@ def regions(atlas, samples=1, rtol=1e-10, atol=1e-12, threads=None) -> np.ndarra
             between = list(axes)
             between[axis] = values[:-1] + f * np.diff(values)
             keep &= sign(*between) == start
-        rows.append(np.take(index, head, axis=axis)[keep])
-        cols.append(np.take(index, tail, axis=axis)[keep])
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
+        heads.append(np.take(index, head, axis=axis)[keep])
+        tails.append(np.take(index, tail, axis=axis)[keep])
+    rows, cols = np.concatenate(heads), np.concatenate(tails)
     _, label = connected_components(coo_matrix((np.ones(rows.size), (rows, cols)), shape=(at.size, at.size)), directed=False)
     # Regions numbered from 1 in the order of their first grid point; fold points get 0.
     on = at.ravel() != 0

@@ -3,12 +3,45 @@ within its limits, and the end-effector trajectory it executes."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+#: A further limit of the robot: which controls ``(abs(r), omega, h)`` (arrays) it accepts.
+Constraint = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ArrayLike]
 
 
-def _positive(name, value):
+class Trajectory(TypedDict):
+    """Timed controls (:meth:`Manipulator.time_parameterise`), sampled in time: ``t`` (s),
+    the signed ``r`` (m), ``omega`` (rad/s), ``h`` (m), their rates ``r_dot``,
+    ``omega_dot``, ``h_dot``, and ``waypoint_times``, when each waypoint is reached."""
+
+    t: NDArray[np.float64]
+    r: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    h: NDArray[np.float64]
+    r_dot: NDArray[np.float64]
+    omega_dot: NDArray[np.float64]
+    h_dot: NDArray[np.float64]
+    waypoint_times: NDArray[np.float64]
+
+
+class EndEffector(TypedDict):
+    """The end effector's motion (:func:`end_effector`): its angle ``theta`` (rad) at the
+    times ``t`` (s), and ``position``, ``velocity``, ``acceleration`` (rows ``(x, y, z)``
+    in m, m/s, m/s^2) in the inertial frame."""
+
+    t: NDArray[np.float64]
+    theta: NDArray[np.float64]
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    acceleration: NDArray[np.float64]
+
+
+def _positive(name: str, value: float) -> None:
     if not (np.isfinite(value) and value > 0) and value != np.inf:
         raise ValueError(f"{name} = {value} is outside its allowed range (0, inf]")
 
@@ -41,9 +74,9 @@ class Manipulator:
     centripetal_max: float = np.inf
     rates: tuple[float, float, float] = (0.02, 2.0, 0.02)
     accelerations: tuple[float, float, float] = (0.05, 2.0, 0.05)
-    constraints: tuple = field(default=(), compare=False)
+    constraints: tuple[Constraint, ...] = field(default=(), compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("r_max", "omega_max", "speed_max", "centripetal_max"):
             _positive(name, getattr(self, name))
         if not (0 <= self.r_min < self.r_max):
@@ -68,17 +101,17 @@ class Manipulator:
         and acceleration limits are rotchain's defaults for quasi-static manipulation (the
         paper gives none)."""
 
-        def speed_envelope(r, omega, h):
+        def speed_envelope(r: NDArray[np.float64], omega: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.bool_]:
             with np.errstate(divide="ignore"):
                 bound = np.where(omega > 5.0, 0.35 / (omega - 5.0) - 0.008, np.inf)
             return r <= bound
 
-        def clear_of_the_base(r, omega, h):
+        def clear_of_the_base(r: NDArray[np.float64], omega: NDArray[np.float64], h: NDArray[np.float64]) -> NDArray[np.bool_]:
             return ~((r < 0.005) & (h < 0.48))
 
         return cls(r_max=0.05, constraints=(speed_envelope, clear_of_the_base))
 
-    def feasible(self, r, omega, h) -> np.ndarray:
+    def feasible(self, r: ArrayLike, omega: ArrayLike, h: ArrayLike) -> NDArray[np.bool_]:
         """Which controls are feasible (arrays broadcast; ``r`` may be signed)."""
         r, omega, h = np.broadcast_arrays(np.abs(np.asarray(r, dtype=float)), np.asarray(omega, dtype=float), np.asarray(h, dtype=float))
         ok = (
@@ -92,7 +125,7 @@ class Manipulator:
             ok &= np.asarray(c(r, omega, h), dtype=bool)
         return ok
 
-    def _segment_limits(self, a, b, speed, acceleration):
+    def _segment_limits(self, a: ArrayLike, b: ArrayLike, speed: float, acceleration: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Rate and acceleration limits of each control on the straight segment ``a -> b``
         whose path parameter is bounded by ``speed`` and ``acceleration``: a bound on
         ``ds/dt`` is one on every control's rate in proportion to its change."""
@@ -102,7 +135,7 @@ class Manipulator:
             amax = np.minimum(self.accelerations, np.where(step > 0, acceleration * step, np.inf))
         return vmax, amax
 
-    def segment_time(self, a, b, speed=np.inf, acceleration=np.inf) -> float:
+    def segment_time(self, a: ArrayLike, b: ArrayLike, speed: float = np.inf, acceleration: float = np.inf) -> float:
         """Time (s) of the time-optimal rest-to-rest motion along the straight control
         segment ``a -> b`` (rows ``(r, omega, h)``, ``r`` signed), with the path parameter ``s`` (0 to
         1) bounded as in :meth:`time_parameterise`'s ``path_limits``. Along a straight line
@@ -123,7 +156,7 @@ class Manipulator:
             acc = np.min(np.where(d > 0, amax / d, np.inf))
         return float(2.0 * np.sqrt(1.0 / acc) if v * v / acc >= 1.0 else 1.0 / v + v / acc)
 
-    def time_parameterise(self, waypoints, hold=0.0, dt=0.01, path_limits=None) -> dict[str, np.ndarray]:
+    def time_parameterise(self, waypoints: ArrayLike, hold: ArrayLike = 0.0, dt: float = 0.01, path_limits: ArrayLike | None = None) -> Trajectory:
         """Times the control path through ``waypoints`` (rows ``(r, omega, h)``, ``r`` signed), each
         segment a straight line in control space traversed as fast as :attr:`rates` and
         :attr:`accelerations` allow (time-optimal path parameterisation, by toppra), from
@@ -140,10 +173,42 @@ class Manipulator:
         ``h_dot``, and ``waypoint_times`` (when each waypoint is reached).
         """
         import toppra
-        import toppra.algorithm
-        import toppra.constraint
 
         toppra.setup_logging("WARNING")
+        w, holds, limits = self._checked_path(waypoints, hold, dt, path_limits)
+        # Pieces of samples: times, controls, rates.
+        pieces = [(np.array([0.0]), w[:1], np.zeros((1, 3)))]
+        waypoint_times = [0.0]
+
+        def hold_at(k: int, t0: float) -> float:
+            n = int(np.ceil(holds[k] / dt))
+            if n:
+                ts = t0 + dt * np.arange(1, n + 1)
+                pieces.append((ts, np.repeat(w[k : k + 1], n, axis=0), np.zeros((n, 3))))
+            return t0 + n * dt
+
+        t0 = hold_at(0, 0.0)
+        for k in range(len(w) - 1):
+            if not np.allclose(w[k], w[k + 1]):
+                local, x, v, duration = self._segment(w, k, limits[k], dt)
+                pieces.append((t0 + local, x, v))
+                t0 += duration
+            waypoint_times.append(t0)
+            t0 = hold_at(k + 1, t0)
+        t = np.concatenate([p[0] for p in pieces])
+        x = np.concatenate([p[1] for p in pieces])
+        v = np.concatenate([p[2] for p in pieces])
+        return {
+            "t": t, "r": x[:, 0], "omega": x[:, 1], "h": x[:, 2],
+            "r_dot": v[:, 0], "omega_dot": v[:, 1], "h_dot": v[:, 2],
+            "waypoint_times": np.array(waypoint_times),
+        }
+
+    def _checked_path(
+        self, waypoints: ArrayLike, hold: ArrayLike, dt: float, path_limits: ArrayLike | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`time_parameterise`'s waypoints, holds (one per waypoint) and path limits
+        (one row per segment), checked."""
         w = np.asarray(waypoints, dtype=np.float64)
         if w.ndim != 2 or w.shape[1] != 3 or len(w) < 2:
             raise ValueError(f"waypoints must be at least two rows of (r, omega, h), got shape {w.shape}")
@@ -156,56 +221,39 @@ class Manipulator:
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt = {dt} is outside its allowed range (0, inf)")
         segments = len(w) - 1
-        if path_limits is None:
-            path_limits = np.full((segments, 2), np.inf)
-        path_limits = np.asarray(path_limits, dtype=np.float64)
-        if path_limits.shape != (segments, 2) or np.any(np.isnan(path_limits) | (path_limits <= 0)):
-            raise ValueError(f"path_limits must be {segments} rows of positive (speed, acceleration), got {path_limits.tolist()!r}")
-        pieces = [(np.array([0.0]), w[:1], np.zeros((1, 3)))]
-        waypoint_times = [0.0]
-        t0 = 0.0
+        limits = np.full((segments, 2), np.inf) if path_limits is None else np.asarray(path_limits, dtype=np.float64)
+        if limits.shape != (segments, 2) or np.any(np.isnan(limits) | (limits <= 0)):
+            raise ValueError(f"path_limits must be {segments} rows of positive (speed, acceleration), got {limits.tolist()!r}")
+        return w, holds, limits
 
-        def hold_at(k, t0):
-            n = int(np.ceil(holds[k] / dt))
-            if n:
-                ts = t0 + dt * np.arange(1, n + 1)
-                pieces.append((ts, np.repeat(w[k : k + 1], n, axis=0), np.zeros((n, 3))))
-            return t0 + n * dt
+    def _segment(
+        self, w: NDArray[np.float64], k: int, path_limits: NDArray[np.float64], dt: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+        """The time-optimal rest-to-rest motion (toppra) along the straight segment from
+        waypoint ``k`` of ``w`` to the next, within ``path_limits`` ``(speed,
+        acceleration)``: its sample times every ``dt`` after its start, the controls and
+        their rates there, and its duration."""
+        import toppra
+        import toppra.algorithm
+        import toppra.constraint
 
-        t0 = hold_at(0, t0)
-        for k in range(len(w) - 1):
-            if np.allclose(w[k], w[k + 1]):
-                waypoint_times.append(t0)
-                t0 = hold_at(k + 1, t0)
-                continue
-            path = toppra.SplineInterpolator([0.0, 1.0], w[k : k + 2])
-            vmax, amax = self._segment_limits(w[k], w[k + 1], *path_limits[k])
-            vlim, alim = np.stack([-vmax, vmax], axis=1), np.stack([-amax, amax], axis=1)
-            inst = toppra.algorithm.TOPPRA(
-                [toppra.constraint.JointVelocityConstraint(vlim), toppra.constraint.JointAccelerationConstraint(alim)],
-                path,
-                parametrizer="ParametrizeConstAccel",
-            )
-            traj = inst.compute_trajectory(0.0, 0.0)
-            if traj is None:
-                raise ValueError(f"no timing of the segment from waypoint {k} to {k + 1} meets the limits")
-            n = max(int(np.ceil(traj.duration / dt)), 1)
-            local = np.linspace(0.0, traj.duration, n + 1)[1:]
-            pieces.append((t0 + local, traj(local), traj(local, 1)))
-            t0 += traj.duration
-            waypoint_times.append(t0)
-            t0 = hold_at(k + 1, t0)
-        t = np.concatenate([p[0] for p in pieces])
-        x = np.concatenate([p[1] for p in pieces])
-        v = np.concatenate([p[2] for p in pieces])
-        return {
-            "t": t, "r": x[:, 0], "omega": x[:, 1], "h": x[:, 2],
-            "r_dot": v[:, 0], "omega_dot": v[:, 1], "h_dot": v[:, 2],
-            "waypoint_times": np.array(waypoint_times),
-        }
+        path = toppra.SplineInterpolator([0.0, 1.0], w[k : k + 2])
+        vmax, amax = self._segment_limits(w[k], w[k + 1], *path_limits)
+        vlim, alim = np.stack([-vmax, vmax], axis=1), np.stack([-amax, amax], axis=1)
+        inst = toppra.algorithm.TOPPRA(
+            [toppra.constraint.JointVelocityConstraint(vlim), toppra.constraint.JointAccelerationConstraint(alim)],
+            path,
+            parametrizer="ParametrizeConstAccel",
+        )
+        traj = inst.compute_trajectory(0.0, 0.0)
+        if traj is None:
+            raise ValueError(f"no timing of the segment from waypoint {k} to {k + 1} meets the limits")
+        n = max(int(np.ceil(traj.duration / dt)), 1)
+        local = np.linspace(0.0, traj.duration, n + 1)[1:]
+        return local, traj(local), traj(local, 1), traj.duration
 
 
-def with_rates(trajectory) -> dict:
+def with_rates(trajectory: Mapping[str, Any]) -> dict[str, Any]:
     """The timed controls ``trajectory`` (a mapping with ``t``, ``r``, ``omega``, ``h``)
     with each missing rate ``r_dot``, ``omega_dot``, ``h_dot`` computed from the samples
     (second-order differences), so that a bare table of timed controls drives a
@@ -227,7 +275,7 @@ def with_rates(trajectory) -> dict:
     return out
 
 
-def end_effector(trajectory) -> dict[str, np.ndarray]:
+def end_effector(trajectory: Mapping[str, Any]) -> EndEffector:
     """The end-effector motion the robot executes for a timed control ``trajectory``
     (from :meth:`Manipulator.time_parameterise`): the angle ``theta(t)``, ``theta' = omega``
     (rad), and ``position``, ``velocity``, ``acceleration`` (arrays ``(n, 3)`` in m, m/s,

@@ -8,7 +8,9 @@ from .chain import Chain
 from .configuration import Configuration
 
 
-def first_modes(chain: Chain, modes=4, Tbar=1.0, c=0.6, Lbar_max=40.0, n_scan=800, n_points=201):
+def first_modes(
+    chain: Chain, modes: int = 4, Tbar: float = 1.0, c: float = 0.6, Lbar_max: float = 40.0, n_scan: int = 800, n_points: int = 201
+) -> list[Configuration]:
     """One configuration for each of the first ``modes`` rotation modes (``crossings`` =
     0, 1, ...) at fixed ``Tbar`` and ``c``.
 

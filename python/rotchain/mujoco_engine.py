@@ -15,11 +15,22 @@ it drags more along a link, differs at oblique angles and has no lift.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from .configuration import Configuration
 from .runs import drive_columns, start_state
 from .stability import LumpedModel
+
+if TYPE_CHECKING:
+    from types import ModuleType
+
+    from ._core import RunRecord
 
 #: MuJoCo's step in the engine by default (s), with its RK4 integrator.
 TIMESTEP = 2e-4
@@ -29,7 +40,7 @@ TIMESTEP = 2e-4
 GRIP = 2 * TIMESTEP
 
 
-def _mujoco():
+def _mujoco() -> ModuleType:
     try:
         import mujoco
     except ImportError:
@@ -104,7 +115,7 @@ def _xml(model: LumpedModel, timestep: float, fluid: bool, keys: str = "", drive
     )
 
 
-def _quat_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _quat_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit quaternions (w, x, y, z) of the shortest rotations taking unit vectors ``a``
     to ``b`` (rows)."""
     w = 1.0 + np.einsum("ij,ij->i", a, b)
@@ -112,23 +123,23 @@ def _quat_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def _rotate(q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rows ``v`` rotated by quaternions ``q``."""
     w, u = q[:, :1], q[:, 1:]
     t = 2 * np.cross(u, v)
     return v + w * t + np.cross(u, t)
 
 
-def _qmul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+def _qmul(p: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
     pw, pv, qw, qv = p[:, :1], p[:, 1:], q[:, :1], q[:, 1:]
     return np.concatenate([pw * qw - np.einsum("ij,ij->i", pv, qv)[:, None], pw * qv + qw * pv + np.cross(pv, qv)], axis=1)
 
 
-def _conj(q: np.ndarray) -> np.ndarray:
+def _conj(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return q * np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def joint_state(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def joint_state(x: NDArray[np.float64], v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Ball-joint positions (quaternions, ``4 N``) and velocities (``3 N``) of the capsule
     chain whose nodes are at ``x`` with velocities ``v`` (arrays ``(N + 1, 3)``, m, m/s):
     each link turned from its parent's direction by the shortest rotation, spinning about
@@ -153,7 +164,14 @@ def joint_state(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return local.ravel(), qvel.ravel()
 
 
-def mjcf(model: LumpedModel, trajectory=None, start=None, timestep: float = TIMESTEP, every: float = 0.02, path=None) -> str:
+def mjcf(
+    model: LumpedModel,
+    trajectory: Mapping[str, Any] | None = None,
+    start: Configuration | Sequence[float] | None = None,
+    timestep: float = TIMESTEP,
+    every: float = 0.02,
+    path: str | os.PathLike[str] | None = None,
+) -> str:
     """The chain of ``model`` as an MJCF document: ``model.links`` capsules on ball joints,
     the top tied to the mocap body ``robot``, MuJoCo's ellipsoid air (see the module's
     notes), RK4 at ``timestep`` s. With a ``trajectory`` (timed controls), keyframes
@@ -197,7 +215,15 @@ def mjcf(model: LumpedModel, trajectory=None, start=None, timestep: float = TIME
     return xml
 
 
-def run(model: LumpedModel, x0, v0, drive, duration: float, output_dt: float, timestep: float | None = None) -> dict:
+def run(
+    model: LumpedModel,
+    x0: ArrayLike,
+    v0: ArrayLike,
+    drive: Sequence[NDArray[np.float64]],
+    duration: float,
+    output_dt: float,
+    timestep: float | None = None,
+) -> RunRecord:
     """Simulates in MuJoCo from nodes ``x0``, ``v0`` along the drive's seven columns, with
     rotchain's air; the same record as rotchain's engine."""
     mujoco = _mujoco()
@@ -205,32 +231,69 @@ def run(model: LumpedModel, x0, v0, drive, duration: float, output_dt: float, ti
     if not (np.isfinite(dt) and 0 < dt <= 0.01):
         raise ValueError(f"dt = {dt} is outside its allowed range (0, 0.01] for MuJoCo")
     m = mujoco.MjModel.from_xml_string(_xml(model, dt, fluid=False, driven=True))
-    d = mujoco.MjData(m)
-    qpos, qvel = joint_state(np.asarray(x0), np.asarray(v0))
+    start = joint_state(np.asarray(x0), np.asarray(v0))
     steps = int(np.ceil(duration / dt - 1e-9))
     every = max(1, int(round(output_dt / dt)))
     frames = np.arange(0, steps + 1, every)
     times = np.ascontiguousarray(np.arange(steps + 1) * dt)
     top, top_velocity, theta = _core.top_motion(drive, times)
-    # The robot's acceleration over each step, from its velocities at the step's ends.
-    push = ROBOT_MASS * np.diff(top_velocity, axis=0) / dt
-    home = np.array([0.0, 0.0, model.chain.length])
-    bodies = np.array([m.body(f"link{i}").id for i in range(1, model.links + 1)])
-    tip = m.site("tip").id
-    l0 = model.chain.length / model.links
-    out = {"positions": [], "energy": [], "max_stretch": []}
+    positions, energy, max_stretch = _integrate(mujoco, m, model, start, top, top_velocity, dt, every)
+    return {
+        "t": frames.astype(np.float64) * dt,
+        "theta": theta[frames],
+        "positions": np.array(positions),
+        "energy": np.array(energy),
+        "max_stretch": np.array(max_stretch),
+        "dt": dt,
+        "steps": steps,
+    }
 
-    def nodes():
-        return np.vstack([d.xpos[bodies], d.site_xpos[tip][None]])
 
-    def velocities():
+class _Capsules:
+    """The chain's nodes in MuJoCo's data ``d``: the links' bodies and the top link's tip."""
+
+    def __init__(self, m: Any, d: Any, links: int) -> None:
+        self.d = d
+        self.bodies = np.array([m.body(f"link{i}").id for i in range(1, links + 1)])
+        self.tip = m.site("tip").id
+
+    def nodes(self) -> NDArray[np.float64]:
+        """Node positions ``(links + 1, 3)`` (m)."""
+        return np.vstack([self.d.xpos[self.bodies], self.d.site_xpos[self.tip][None]])
+
+    def velocities(self) -> NDArray[np.float64]:
+        """Node velocities ``(links + 1, 3)`` (m/s)."""
+        d, bodies = self.d, self.bodies
         # cvel is (angular, linear) at the subtree centre of mass of the chain's root.
         c = d.subtree_com[bodies[0]]
         w, lin = d.cvel[bodies, :3], d.cvel[bodies, 3:]
         base = lin + np.cross(w, d.xpos[bodies] - c)
-        end = lin[-1] + np.cross(w[-1], d.site_xpos[tip] - c)
+        end = lin[-1] + np.cross(w[-1], d.site_xpos[self.tip] - c)
         return np.vstack([base, end[None]])
 
+
+def _integrate(
+    mujoco: Any,
+    m: Any,
+    model: LumpedModel,
+    start: tuple[NDArray[np.float64], NDArray[np.float64]],
+    top: NDArray[np.float64],
+    top_velocity: NDArray[np.float64],
+    dt: float,
+    every: int,
+) -> tuple[list[NDArray[np.float64]], list[float], list[float]]:
+    """MuJoCo's steps of ``dt`` from the chain's joint state ``start``, the robot at ``top``
+    (moving at ``top_velocity``) at every step: the nodes, the energy of the chain and the
+    grip's stretch every ``every`` steps."""
+    d = mujoco.MjData(m)
+    qpos, qvel = start
+    steps = len(top) - 1
+    # The robot's acceleration over each step, from its velocities at the step's ends.
+    push = ROBOT_MASS * np.diff(top_velocity, axis=0) / dt
+    home = np.array([0.0, 0.0, model.chain.length])
+    chain = _Capsules(m, d, model.links)
+    l0 = model.chain.length / model.links
+    positions, energy, max_stretch = [], [], []
     for k in range(steps + 1):
         # The robot exactly on its trajectory at every step; the chain's state carries on.
         d.qpos[:3], d.qvel[:3] = top[k] - home, top_velocity[k]
@@ -240,9 +303,9 @@ def run(model: LumpedModel, x0, v0, drive, duration: float, output_dt: float, ti
         # up to date, fully where a sample is due.
         if k % every == 0:
             mujoco.mj_forward(m, d)
-            out["positions"].append(nodes())
-            out["energy"].append(float(d.energy.sum() - 0.5 * ROBOT_MASS * top_velocity[k] @ top_velocity[k]))
-            out["max_stretch"].append(float(np.linalg.norm(d.site_xpos[tip] - top[k]) / l0))
+            positions.append(chain.nodes())
+            energy.append(float(d.energy.sum() - 0.5 * ROBOT_MASS * top_velocity[k] @ top_velocity[k]))
+            max_stretch.append(float(np.linalg.norm(d.site_xpos[chain.tip] - top[k]) / l0))
         elif model.air is not None:
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
@@ -250,18 +313,9 @@ def run(model: LumpedModel, x0, v0, drive, duration: float, output_dt: float, ti
         if k == steps:
             break
         if model.air is not None:
-            d.xfrc_applied[bodies, :3] = model._core.rod_air(nodes(), velocities())
+            d.xfrc_applied[chain.bodies, :3] = model._core.rod_air(chain.nodes(), chain.velocities())
         d.qfrc_applied[:3] = push[k]
         mujoco.mj_step(m, d)
         if not np.all(np.isfinite(d.qpos)):
             raise _core.ConvergenceError(f"did not converge: the MuJoCo simulation blew up at t = {d.time} s")
-    positions = np.array(out["positions"])
-    return {
-        "t": frames * dt,
-        "theta": theta[frames],
-        "positions": positions,
-        "energy": np.array(out["energy"]),
-        "max_stretch": np.array(out["max_stretch"]),
-        "dt": dt,
-        "steps": steps,
-    }
+    return positions, energy, max_stretch

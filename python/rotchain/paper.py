@@ -7,21 +7,38 @@ from __future__ import annotations
 
 import warnings
 from importlib import resources
+from typing import TypedDict
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .chain import Chain
 from .configuration import Configuration
 
 
-def _knots() -> tuple[np.ndarray, list[str]]:
+class PaperExperiment(TypedDict):
+    """The paper's control history (:func:`paper_experiment`): timed controls as
+    :func:`rotchain.simulate` takes them, and the times and labels of the knots."""
+
+    t: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    omega_dot: NDArray[np.float64]
+    r: NDArray[np.float64]
+    r_dot: NDArray[np.float64]
+    h: NDArray[np.float64]
+    h_dot: NDArray[np.float64]
+    knot_t: NDArray[np.float64]
+    knot_label: list[str]
+
+
+def _knots() -> tuple[NDArray[np.float64], list[str]]:
     text = resources.files("rotchain").joinpath("data/control_history.csv").read_text()
     rows = [line.split(",") for line in text.splitlines() if line and not line.startswith("#")][1:]
     table = np.array([[float(v) for v in row[:4]] for row in rows])
     return table, [row[4].strip() if len(row) > 4 else "" for row in rows]
 
 
-def paper_experiment(dt: float = 0.01) -> dict:
+def paper_experiment(dt: float = 0.01) -> PaperExperiment:
     """The paper's control history as a trajectory that :func:`rotchain.simulate` takes:
     samples every ``dt`` seconds of ``t`` (s), signed ``r`` (m), ``omega`` (rad/s), ``h``
     (m) and their rates, linear between the knots (the rate changes within one sample at
@@ -38,18 +55,22 @@ def paper_experiment(dt: float = 0.01) -> dict:
     table, labels = _knots()
     kt = table[:, 0]
     t = np.linspace(0.0, kt[-1], int(round(kt[-1] / dt)) + 1)
-    out = {"t": t}
-    for col, name in ((1, "omega"), (2, "r"), (3, "h")):
-        out[name] = np.interp(t, kt, table[:, col])
-        slope = np.diff(table[:, col]) / np.diff(kt)
-        segment = np.clip(np.searchsorted(kt, t, side="right") - 1, 0, len(slope) - 1)
-        rate = slope[segment]
-        # At a knot itself the rate is the mean of the two sides'.
-        at_knot = np.isclose(t[:, None], kt[None, 1:-1], atol=1e-9 * kt[-1]).any(axis=1)
-        before = slope[np.clip(segment - 1, 0, None)]
-        out[name + "_dot"] = np.where(at_knot, 0.5 * (rate + before), rate)
-    out["knot_t"], out["knot_label"] = kt, labels
-    return out
+    omega, omega_dot = _linear(t, kt, table[:, 1])
+    r, r_dot = _linear(t, kt, table[:, 2])
+    h, h_dot = _linear(t, kt, table[:, 3])
+    return {"t": t, "omega": omega, "omega_dot": omega_dot, "r": r, "r_dot": r_dot, "h": h, "h_dot": h_dot, "knot_t": kt, "knot_label": labels}
+
+
+def _linear(t: NDArray[np.float64], kt: NDArray[np.float64], values: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The control with ``values`` at the knots' times ``kt``, linear between them, and its
+    rate, at the times ``t``."""
+    slope = np.diff(values) / np.diff(kt)
+    segment = np.clip(np.searchsorted(kt, t, side="right") - 1, 0, len(slope) - 1)
+    rate = slope[segment]
+    # At a knot itself the rate is the mean of the two sides'.
+    at_knot = np.isclose(t[:, None], kt[None, 1:-1], atol=1e-9 * kt[-1]).any(axis=1)
+    before = slope[np.clip(segment - 1, 0, None)]
+    return np.interp(t, kt, values), np.where(at_knot, 0.5 * (rate + before), rate)
 
 
 def paper_start(chain: Chain | None = None) -> Configuration:

@@ -11,7 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from .chain import Chain
+    from .configuration import Configuration
 
 #: Wiggles smaller than this fraction of the amplitude are not counted.
 THRESHOLD = 0.01
@@ -34,22 +42,22 @@ class PlanarModes:
         from the axis: 0 for a planar shape, up to about 0.7 for one spread round the axis.
     """
 
-    angle: np.ndarray
-    rho: np.ndarray
-    z: np.ndarray
-    crossings: np.ndarray
-    lobes: np.ndarray
-    out_of_plane: np.ndarray
+    angle: NDArray[np.float64]
+    rho: NDArray[np.float64]
+    z: NDArray[np.float64]
+    crossings: NDArray[np.int64]
+    lobes: NDArray[np.int64]
+    out_of_plane: NDArray[np.float64]
 
 
-def _check_threshold(threshold) -> float:
+def _check_threshold(threshold: float) -> float:
     threshold = float(threshold)
     if not (0.0 <= threshold < 1.0):
         raise ValueError(f"threshold = {threshold} is outside its allowed range [0, 1)")
     return threshold
 
 
-def _hysteresis_crossings(rho: np.ndarray, band: np.ndarray) -> np.ndarray:
+def _hysteresis_crossings(rho: NDArray[np.float64], band: NDArray[np.float64]) -> NDArray[np.int64]:
     """Sign changes along the nodes that go beyond ``band`` on both sides."""
     side = np.zeros(rho.shape[0])
     count = np.zeros(rho.shape[0], dtype=int)
@@ -60,7 +68,7 @@ def _hysteresis_crossings(rho: np.ndarray, band: np.ndarray) -> np.ndarray:
     return count
 
 
-def _hysteresis_turns(rho: np.ndarray, band: np.ndarray) -> np.ndarray:
+def _hysteresis_turns(rho: NDArray[np.float64], band: NDArray[np.float64]) -> NDArray[np.int64]:
     """Turning points along the nodes whose retreat from the running extreme exceeds
     ``band``: the half-waves."""
     direction = np.zeros(rho.shape[0])
@@ -78,7 +86,7 @@ def _hysteresis_turns(rho: np.ndarray, band: np.ndarray) -> np.ndarray:
     return turns
 
 
-def planar_modes(positions, threshold: float = THRESHOLD) -> PlanarModes:
+def planar_modes(positions: ArrayLike, threshold: float = THRESHOLD) -> PlanarModes:
     """Crossings, lobes and the out-of-plane fraction of chain shapes ``positions`` (array
     ``(frames, nodes, 3)`` or ``(nodes, 3)``, m, the first node on the axis), counted in
     each frame's best plane through the ``z`` axis.
@@ -121,7 +129,7 @@ def planar_modes(positions, threshold: float = THRESHOLD) -> PlanarModes:
     )
 
 
-def steady_distance(chain, modes: PlanarModes, candidates):
+def steady_distance(chain: Chain, modes: PlanarModes, candidates: Sequence[Configuration]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """How far the chain is from the steady configurations ``candidates`` (for instance
     every one that the robot's controls admit, :meth:`Chain.solve_controls`): for each
     frame of ``modes``, the largest distance of a node from where the nearest

@@ -1,4 +1,4 @@
-"""Manipulation planning over the stability atlas (MODEL.md section 5, the paper's rules).
+"""Manipulation planning over the stability atlas (docs/model.md section 5, the paper's rules).
 
 Nodes are stable configurations of the atlas whose controls the robot can hold. A directed
 edge ``i -> j`` is a straight segment in control space that meets the paper's three
@@ -15,16 +15,28 @@ beyond a fold from the start are left out: no leg reaches them.
 
 from __future__ import annotations
 
+import dataclasses
+import json
+import os
 from collections import Counter
-from dataclasses import asdict, dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, TypedDict, Union, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .chain import Chain, _count
-from .continuation import check_edges, follow
+from .continuation import EdgeChecks, check_edges, follow
 from .folds import regions
-from .stability import Air, LumpedModel
+from .manipulator import Manipulator, Trajectory
+from .stability import LumpedModel
 
+if TYPE_CHECKING:
+    import networkx as nx
+
+    from .atlas import Atlas
+    from .dynamic import DynamicLeg
 
 #: How much more an unchecked leg weighs in the planner's first search when the atlas's
 #: ``lambda_max`` along its straight line in the cube exceeds ``max_lambda``.
@@ -54,32 +66,58 @@ class Mode:
     lobes: int | None = None
     crossings: int | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if (self.lobes is None) == (self.crossings is None):
             raise ValueError("Mode takes exactly one of lobes=, crossings=")
         value = self.lobes if self.lobes is not None else self.crossings
+        assert value is not None
         if int(value) != value or value < 0:
             raise ValueError(f"Mode needs a non-negative integer, got {value!r}")
 
-    def mask(self, atlas) -> np.ndarray:
+    def mask(self, atlas: Atlas) -> NDArray[np.bool_]:
         """The atlas configurations of this mode."""
         return atlas.lobes == self.lobes if self.lobes is not None else atlas.crossings == self.crossings
 
 
-def model_of(source) -> LumpedModel:
-    """The lumped model an atlas (or a plan) was made with, from its metadata. For an atlas
-    whose links were chosen per point, the most links any point needed: the legs between
-    its configurations are checked with a model converged everywhere on them."""
-    m = source.metadata if hasattr(source, "metadata") else source
-    ch = m["chain"]
-    chain = Chain(ch["length"], ch["density"], ch["diameter"], ch["g"], ch["fixed_end"])
-    air = None if m["air"] is None else Air(**m["air"])
-    per_point = getattr(source, "links", None)
-    model = LumpedModel(
-        chain, links=m["links"], stiffness=m["stiffness"], air=air, equilibrium=m.get("equilibrium", "drag-free"), eigensolver=m.get("eigensolver", "auto"),
-        mass=m.get("mass", "points"),
-    )
-    return model if per_point is None else model.with_links(int(np.max(per_point)))
+#: A start or goal of :func:`plan`: ``"rest"``, a :class:`Mode` or ``(Lbar, Tbar, c)``.
+Target = Union[str, Mode, Sequence[float]]
+
+
+class PlannedTrajectory(Trajectory):
+    """:func:`quasi_static_trajectory`'s timed controls: also the planned configuration
+    ``Lbar, Tbar, c`` and its ``lambda_max`` (1/s) at every sample."""
+
+    Lbar: NDArray[np.float64]
+    Tbar: NDArray[np.float64]
+    c: NDArray[np.float64]
+    lambda_max: NDArray[np.float64]
+
+
+class PlanTrajectory(PlannedTrajectory, total=False):
+    """A plan's timed controls; with dynamic legs also ``dynamic``, 1 on them and their
+    holds and 0 elsewhere."""
+
+    dynamic: NDArray[np.float64]
+
+
+class VerdictRecord(TypedDict):
+    """An ensemble's verdict on a dynamic leg, as a plan records it
+    (:class:`rotchain.dynamic.Verdict`)."""
+
+    success: float
+    distance: float
+    runs: int
+    links: int
+
+
+class DynamicRecord(TypedDict):
+    """A dynamic leg as a plan records it (see :attr:`Plan.dynamic`)."""
+
+    waypoint: int
+    launch: list[float]
+    controls: list[list[float]]
+    pace: float
+    verdicts: list[VerdictRecord]
 
 
 @dataclass(eq=False)
@@ -118,14 +156,14 @@ class Plan:
         their holds.
     """
 
-    waypoints: list
-    goals: list
-    edge_lambda: list
-    trajectory: dict | None
-    graph: object
+    waypoints: list[tuple[float, float, float]]
+    goals: list[int]
+    edge_lambda: list[float]
+    trajectory: PlanTrajectory | None
+    graph: nx.DiGraph | None
     reason: str | None = None
-    model: dict | None = None
-    dynamic: list = field(default_factory=list)
+    model: dict[str, Any] | None = None
+    dynamic: list[DynamicRecord] = field(default_factory=list)
 
     @property
     def found(self) -> bool:
@@ -137,10 +175,8 @@ class Plan:
         """Time the robot takes to execute the plan (s), holds included."""
         return float(self.trajectory["t"][-1]) if self.trajectory is not None else float("nan")
 
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the plan (without its search graph) to a JSON file."""
-        import json
-
         doc = {
             "format": "rotchain-plan",
             "format_version": 2,
@@ -156,10 +192,8 @@ class Plan:
             json.dump(doc, fh)
 
     @classmethod
-    def load(cls, path) -> Plan:
+    def load(cls, path: str | os.PathLike[str]) -> Plan:
         """Reads a plan written by :meth:`save`."""
-        import json
-
         try:
             with open(path) as fh:
                 doc = json.load(fh)
@@ -167,11 +201,11 @@ class Plan:
             raise ValueError(f"{str(path)!r} is not a readable plan: {e}") from None
         if not isinstance(doc, dict) or doc.get("format") != "rotchain-plan" or doc.get("format_version") not in (1, 2):
             raise ValueError(f"{str(path)!r} is not a rotchain plan of format version 1 or 2")
-        traj = None if doc["trajectory"] is None else {k: np.asarray(v) for k, v in doc["trajectory"].items()}
+        traj = None if doc["trajectory"] is None else cast(PlanTrajectory, {k: np.asarray(v) for k, v in doc["trajectory"].items()})
         return cls([tuple(w) for w in doc["waypoints"]], doc["goals"], doc["edge_lambda"], traj, None, doc["reason"], doc.get("model"), doc.get("dynamic", []))
 
 
-def _resolve(atlas, chain, spec, usable, what):
+def _resolve(atlas: Atlas, chain: Chain, spec: Target, usable: NDArray[np.bool_], what: str) -> list[int]:
     """Grid indices (flat) of a start or goal specification among the usable nodes."""
     if isinstance(spec, str):
         if spec != "rest":
@@ -209,8 +243,69 @@ def _resolve(atlas, chain, spec, usable, what):
     return [int(np.ravel_multi_index(idx, atlas.shape))]
 
 
-def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), cost="time", transient=2e-3, nodes=3000, neighbours=30, hold=5.0, seed=0, max_rounds=100, threads=None,
-         dynamic=False, runs=20, dynamic_links=(20, 40), budget=150) -> Plan:
+@dataclass(frozen=True)
+class _Options:
+    """The search options of :func:`plan`, checked."""
+
+    max_lambda: float
+    dc: tuple[float, float]
+    cost: str
+    transient: float
+    nodes: int
+    neighbours: int
+    hold: float
+    seed: int
+    max_rounds: int
+    threads: int | None
+
+    @classmethod
+    def checked(cls, max_lambda: float, dc: Sequence[float], cost: str, transient: float, nodes: int, neighbours: int, hold: float, seed: int,
+                max_rounds: int, threads: int | None) -> _Options:
+        if cost not in ("time", "length"):
+            raise ValueError(f"cost = {cost!r} is not one of 'time', 'length'")
+        lo, hi = (float(x) for x in dc)
+        if not (0 <= lo < hi <= 1):
+            raise ValueError(f"dc = {dc!r} must satisfy 0 <= dc[0] < dc[1] <= 1")
+        if not (np.isfinite(max_lambda)):
+            raise ValueError(f"max_lambda = {max_lambda} must be finite")
+        if not (np.isfinite(transient) and transient > 0):
+            raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
+        nodes, neighbours, max_rounds = _count("nodes", nodes, 2), _count("neighbours", neighbours, 1), _count("max_rounds", max_rounds, 1)
+        if not (np.isfinite(hold) and hold >= 0):
+            raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+        return cls(max_lambda, (lo, hi), cost, transient, nodes, neighbours, hold, seed, max_rounds, threads)
+
+    def arguments(self) -> dict[str, Any]:
+        """The options as :func:`plan`'s keyword arguments."""
+        return dataclasses.asdict(self)
+
+
+class _DynamicSearch(TypedDict):
+    """How :func:`rotchain.dynamic.find` looks for a dynamic leg (see :func:`plan`)."""
+
+    runs: int
+    links: tuple[int, ...]
+    budget: int
+
+
+def _dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: int, dynamic_links: Sequence[int]) -> _DynamicSearch:
+    """The checked options of the search for dynamic legs."""
+    runs, budget = _count("runs", runs, 1), _count("budget", budget, 1)
+    try:
+        links = tuple(_count("dynamic_links", n, 2) for n in dynamic_links)
+    except TypeError:
+        raise ValueError(f"dynamic_links = {dynamic_links!r} must be link counts, such as (20, 40)") from None
+    # An atlas whose links were chosen per point until its verdicts settled is converged
+    # wherever it says so; one at fixed links needs 20 of them.
+    if dynamic and atlas.links is None and int(atlas.metadata["links"]) < 20:
+        raise ValueError(f"dynamic planning needs an atlas of at least 20 links, not {atlas.metadata['links']}: fewer misjudge the stability at small Tbar and c, where the modes change")
+    return {"runs": runs, "links": links, "budget": budget}
+
+
+def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipulator, model: LumpedModel | None = None, max_lambda: float = 1.0,
+         dc: Sequence[float] = (0.1, 0.5), cost: str = "time", transient: float = 2e-3, nodes: int = 3000, neighbours: int = 30, hold: float = 5.0,
+         seed: int = 0, max_rounds: int = 100, threads: int | None = None, dynamic: bool = False, runs: int = 20,
+         dynamic_links: Sequence[int] = (20, 40), budget: int = 150) -> Plan:
     """Plans a manipulation from ``start`` to ``goal`` over ``atlas`` for ``robot`` (a
     :class:`~rotchain.Manipulator`).
 
@@ -243,38 +338,14 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     Dynamic planning needs an atlas of at least 20 links: fewer misjudge the small ``Tbar``
     and ``c`` where the modes change.
     """
-    import networkx as nx
-    from scipy.spatial import cKDTree
-
-    if cost not in ("time", "length"):
-        raise ValueError(f"cost = {cost!r} is not one of 'time', 'length'")
-    lo, hi = (float(x) for x in dc)
-    if not (0 <= lo < hi <= 1):
-        raise ValueError(f"dc = {dc!r} must satisfy 0 <= dc[0] < dc[1] <= 1")
-    if not (np.isfinite(max_lambda)):
-        raise ValueError(f"max_lambda = {max_lambda} must be finite")
-    if not (np.isfinite(transient) and transient > 0):
-        raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
-    nodes, neighbours, max_rounds = _count("nodes", nodes, 2), _count("neighbours", neighbours, 1), _count("max_rounds", max_rounds, 1)
-    if not (np.isfinite(hold) and hold >= 0):
-        raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+    options = _Options.checked(max_lambda, dc, cost, transient, nodes, neighbours, hold, seed, max_rounds, threads)
     # Over an atlas converged per point, each leg is checked with the links its two ends
     # needed; the plan's own model (its trajectory, its record) has the most links.
-    per_point = getattr(atlas, "links", None) if model is None else None
-    per_point = None if per_point is None else per_point.ravel()
-    model = model_of(atlas) if model is None else model
-    runs, budget = _count("runs", runs, 1), _count("budget", budget, 1)
-    try:
-        dynamic_links = tuple(_count("dynamic_links", n, 2) for n in dynamic_links)
-    except TypeError:
-        raise ValueError(f"dynamic_links = {dynamic_links!r} must be link counts, such as (20, 40)") from None
-    # An atlas whose links were chosen per point until its verdicts settled is converged
-    # wherever it says so; one at fixed links needs 20 of them.
-    if dynamic and getattr(atlas, "links", None) is None and int(atlas.metadata["links"]) < 20:
-        raise ValueError(f"dynamic planning needs an atlas of at least 20 links, not {atlas.metadata['links']}: fewer misjudge the stability at small Tbar and c, where the modes change")
+    per_point = None if model is not None or atlas.links is None else atlas.links.ravel()
+    model = LumpedModel.from_metadata(atlas.metadata, atlas.links) if model is None else model
+    search = _dynamic_search(atlas, dynamic, runs, budget, dynamic_links)
     described = {k: atlas.metadata[k] for k in ("chain", "air", "links", "stiffness")}
     described.update(links=model.links, stiffness=model.stiffness, equilibrium=model.equilibrium_kind)
-    length = float(atlas.metadata["chain"]["length"])
     usable = atlas.stable & atlas.feasible(robot)
     goals = goal if isinstance(goal, list) else [goal]
     start_nodes = _resolve(atlas, model.chain, start, usable, "start")
@@ -282,22 +353,74 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     # cube between folds: goals are sought there, and the graph is built there.
     region = regions(atlas, threads=threads)
     reach = usable & np.isin(region, region.ravel()[start_nodes])
+    goal_nodes = _goal_nodes(atlas, start, goals, robot, model, usable, reach, options, search if dynamic else None, described)
+    if isinstance(goal_nodes, Plan):
+        return goal_nodes
+    lazy = _LazySearch(_graph(atlas, robot, reach, start_nodes, goal_nodes, options), start_nodes, goal_nodes, options.max_lambda)
+    why = lazy.run(model, per_point, options)
+    return lazy.plan(model, robot, options.hold, described) if why is None else Plan([], [], [], None, lazy.built.graph, why, described)
+
+
+def _goal_nodes(atlas: Atlas, start: Target, goals: list[Target], robot: Manipulator, model: LumpedModel, usable: NDArray[np.bool_], reach: NDArray[np.bool_],
+                options: _Options, search: _DynamicSearch | None, described: dict[str, Any]) -> list[list[int]] | Plan:
+    """The candidate grid indices (flat) of each goal in the start's regions between folds
+    (``reach``); or, for the first goal with none there, the plan through it by way of a
+    dynamic leg when ``search`` says how to find one, and no plan otherwise."""
+    import networkx as nx
+
     goal_nodes = []
     for k, g in enumerate(goals):
         what = f"goal {k + 1}"
         targets = _resolve(atlas, model.chain, g, usable, what)
         reachable = (reach & g.mask(atlas)).any() if isinstance(g, Mode) else reach.ravel()[targets[0]]
-        if not reachable and dynamic:
-            options = dict(max_lambda=max_lambda, dc=dc, cost=cost, transient=transient, nodes=nodes, neighbours=neighbours, hold=hold, seed=seed, max_rounds=max_rounds, threads=threads)
-            search = dict(runs=runs, links=dynamic_links, budget=budget)
+        if not reachable and search is not None:
             return _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, targets, options, search, described)
         if not reachable:
             return Plan([], [], [], None, nx.DiGraph(), f"{what} is cut off from the start by folds: every stable feasible configuration of it lies in another region of the cube between folds (rotchain.folds.regions), and no quasi-static leg crosses a fold, whatever lambda_max it allows", described)
         goal_nodes.append(_resolve(atlas, model.chain, g, reach, what) if isinstance(g, Mode) else targets)
+    return goal_nodes
 
-    rng = np.random.default_rng(seed)
+
+@dataclass(eq=False)
+class _Graph:
+    """The candidate legs between the configurations a plan may pass through: ``graph``'s
+    nodes are flat grid indices; row ``index[n]`` of ``cube`` is node ``n``'s ``(Lbar,
+    Tbar, c)`` and of ``ctrl`` its signed controls. A leg's ``weight`` is its cost
+    (``cost``): the robot's time along it, or its length in control space (``scale``
+    makes the controls dimensionless)."""
+
+    graph: nx.DiGraph
+    cube: NDArray[np.float64]
+    ctrl: NDArray[np.float64]
+    index: dict[int, int]
+    robot: Manipulator
+    cost: str
+    scale: NDArray[np.float64]
+    #: The edge checks may leave the atlas's Tbar range, but not run off with a taut chain.
+    Tbar_max: float
+
+    def config(self, n: int) -> tuple[float, float, float]:
+        """Node ``n``'s configuration ``(Lbar, Tbar, c)``."""
+        L, T, C = self.cube[self.index[n]]
+        return (float(L), float(T), float(C))
+
+    def weight(self, a: int, b: int, speed: float = np.inf, acceleration: float = np.inf) -> float:
+        """The cost of the leg from row ``a`` to row ``b``, its path parameter bounded by
+        ``speed`` and ``acceleration`` (:meth:`Manipulator.segment_time`)."""
+        if self.cost == "time":
+            return self.robot.segment_time(self.ctrl[a], self.ctrl[b], speed, acceleration)
+        return float(np.linalg.norm((self.ctrl[b] - self.ctrl[a]) / self.scale))
+
+
+def _graph(atlas: Atlas, robot: Manipulator, reach: NDArray[np.bool_], start_nodes: list[int], goal_nodes: list[list[int]], options: _Options) -> _Graph:
+    """The graph of the cheaply checked candidate legs between ``options.nodes`` random
+    configurations of ``reach`` (``options.seed``), the start's and the goals' included."""
+    import networkx as nx
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(options.seed)
     pool = np.flatnonzero(reach.ravel())
-    keep = pool if pool.size <= nodes else rng.choice(pool, size=nodes, replace=False)
+    keep = pool if pool.size <= options.nodes else rng.choice(pool, size=options.nodes, replace=False)
     chosen = np.unique(np.concatenate([keep, start_nodes, *goal_nodes]))
     L, T, C = (g.ravel()[chosen] for g in np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij"))
     # Signed radii: a leg between configurations with their tops on opposite sides of the
@@ -307,120 +430,149 @@ def plan(atlas, start, goal, robot, model=None, max_lambda=1.0, dc=(0.1, 0.5), c
     span = lambda a: max(float(a[-1] - a[0]), 1e-12)  # noqa: E731
     coords = np.stack([L / span(atlas.Lbar), T / span(atlas.Tbar), 0.25 * C], axis=1)
     tree = cKDTree(coords)
-    _, near = tree.query(coords, k=min(len(chosen), 8 * neighbours + 1))
-    a_of, b_of = _candidate_edges(near.reshape(len(chosen), -1)[:, 1:], C, ctrl, robot, lo, hi, neighbours)
+    _, near = tree.query(coords, k=min(len(chosen), 8 * options.neighbours + 1))
+    a_of, b_of = _candidate_edges(near.reshape(len(chosen), -1)[:, 1:], C, ctrl, robot, *options.dc, options.neighbours)
     # The atlas's own lambda_max along each candidate edge's straight line in the cube:
     # a guess at the check's verdict, which steers the first search away from legs that
     # will likely fail (lazy search still checks every leg it uses).
-    guess = _lambda_along(atlas, np.stack([L, T, C], axis=1), a_of, b_of)
-    graph = nx.DiGraph()
-    graph.add_nodes_from(int(n) for n in chosen)
-    omega_ref = float(np.max(atlas.omega))
-
-    def weight(a, b, speed=np.inf, acceleration=np.inf):
-        if cost == "time":
-            return robot.segment_time(ctrl[a], ctrl[b], speed, acceleration)
-        return float(np.linalg.norm((ctrl[b] - ctrl[a]) / np.array([length, omega_ref, length])))
-
+    cube = np.stack([L, T, C], axis=1)
+    guess = _lambda_along(atlas, cube, a_of, b_of)
+    length = float(atlas.metadata["chain"]["length"])
+    built = _Graph(nx.DiGraph(), cube, ctrl, {int(n): k for k, n in enumerate(chosen)}, robot, options.cost,
+                   np.array([length, float(np.max(atlas.omega)), length]), 2.0 * float(atlas.Tbar[-1]))
+    built.graph.add_nodes_from(int(n) for n in chosen)
     for a, b, g in zip(a_of.tolist(), b_of.tolist(), guess.tolist()):
         # Until checked, the weight is the robot's fastest time: a lower bound.
         for u, v in ((a, b), (b, a)):
-            graph.add_edge(int(chosen[u]), int(chosen[v]), weight=weight(u, v), guess=g)
-    index = {int(n): k for k, n in enumerate(chosen)}
-    # The edge checks may leave the atlas's Tbar range, but not run off with a taut chain.
-    Tbar_max = 2.0 * float(atlas.Tbar[-1])
+            built.graph.add_edge(int(chosen[u]), int(chosen[v]), weight=built.weight(u, v), guess=g)
+    return built
 
-    def config(n):
-        k = index[n]
-        return (float(L[k]), float(T[k]), float(C[k]))
 
-    # One search through every goal in order: a copy of the graph per leg, and from each
-    # goal candidate of leg k a free step into the copy of leg k + 1, so that the goal
-    # reached first is one from which the next can be reached.
-    legs = len(goal_nodes)
-    search = nx.DiGraph()
-    for k in range(legs):
-        search.add_edges_from(((u, k), (v, k), {"weight": d["weight"] * (GUESS_PENALTY if d["guess"] > max_lambda else 1.0)}) for u, v, d in graph.edges(data=True))
+class _LazySearch:
+    """The lazy search through every goal in order over ``built``: a copy of its graph per
+    leg, and from each goal candidate of leg k a free step into the copy of leg k + 1, so
+    that the goal reached first is one from which the next can be reached."""
+
     source, sink = "start", "goal"
-    search.add_edges_from((source, (s, 0), {"weight": 0.0}) for s in start_nodes)
-    for k, targets in enumerate(goal_nodes):
-        search.add_edges_from(((g, k), (g, k + 1) if k + 1 < legs else sink, {"weight": 0.0}) for g in targets)
-    failures = Counter()
 
-    def cut_off(why):
-        reached = nx.descendants(search, source)
-        leg = next(k for k, targets in enumerate(goal_nodes) if not any((g, k) in reached for g in targets))
-        return Plan([], [], [], None, graph, f"goal {leg + 1} is cut off from the start {why}", described)
+    def __init__(self, built: _Graph, start_nodes: list[int], goal_nodes: list[list[int]], max_lambda: float) -> None:
+        import networkx as nx
 
-    if not nx.has_path(search, source, sink):
-        return cut_off(f"before any stability check: no chain of waypoints with {lo} < |dc| < {hi} and feasible straight control segments joins them")
-    # Lazy search in two phases. First the weights stay the robot's fastest times, those
-    # of legs the atlas's guess expects to fail multiplied by GUESS_PENALTY, which finds a
-    # path whose legs all pass the checks in few rounds. Then checked legs weigh their
-    # quasi-static times and unchecked ones their fastest times, and the search goes on
-    # within max_rounds; a shortest path whose legs are all checked is then optimal, and
-    # otherwise the best fully checked one is returned.
-    quasi_static = {}
-    found = False
-    for _ in range(max_rounds):
-        try:
-            path = nx.shortest_path(search, source, sink, weight="weight")
-        except nx.NetworkXNoPath:
-            if found:
-                break
-            counts = ", ".join(f"{n} {why}" for why, n in failures.most_common())
-            return cut_off(f"by the continuation checks: every path through the graph has a leg that fails them (legs failed: {counts})")
-        hops = sorted({(u[0], v[0]) for u, v in zip(path[1:-1], path[2:-1]) if u[1] == v[1] and "valid" not in graph.edges[u[0], v[0]]})
-        if not hops:
-            if found:
-                break
-            found = True
-            for u, v, d in search.edges(data=True):
-                if u != source and v != sink and u[1] == v[1]:
-                    d["weight"] = quasi_static.get((u[0], v[0]), graph.edges[u[0], v[0]]["weight"])
-            continue
-        links = [model.links if per_point is None else int(max(per_point[u], per_point[v])) for u, v in hops]
-        out = _check_hops(model, links, [config(u) for u, _ in hops], [tuple(ctrl[index[v]]) for _, v in hops], Tbar_max=Tbar_max, threads=threads, give_up_above=max_lambda)
+        self.built, self.goal_nodes = built, goal_nodes
+        self.legs = len(goal_nodes)
+        self.search = nx.DiGraph()
+        for k in range(self.legs):
+            self.search.add_edges_from(((u, k), (v, k), {"weight": d["weight"] * (GUESS_PENALTY if d["guess"] > max_lambda else 1.0)}) for u, v, d in built.graph.edges(data=True))
+        self.search.add_edges_from((self.source, (s, 0), {"weight": 0.0}) for s in start_nodes)
+        for k, targets in enumerate(goal_nodes):
+            self.search.add_edges_from(((g, k), (g, k + 1) if k + 1 < self.legs else self.sink, {"weight": 0.0}) for g in targets)
+        self.failures: Counter[str] = Counter()
+        #: The quasi-static weights of the legs checked and found valid.
+        self.quasi_static: dict[tuple[int, int], float] = {}
+        self.found = False
+
+    def _cut_off(self, why: str) -> str:
+        import networkx as nx
+
+        reached = nx.descendants(self.search, self.source)
+        leg = next(k for k, targets in enumerate(self.goal_nodes) if not any((g, k) in reached for g in targets))
+        return f"goal {leg + 1} is cut off from the start {why}"
+
+    def _counts(self) -> str:
+        return ", ".join(f"{n} {why}" for why, n in self.failures.most_common())
+
+    def run(self, model: LumpedModel, per_point: NDArray[np.int64] | None, options: _Options) -> str | None:
+        """Searches and checks the legs of the path found, for at most
+        ``options.max_rounds`` rounds; None when a path's legs all passed, otherwise why no
+        path did.
+
+        The search has two phases. First the weights stay the robot's fastest times, those
+        of legs the atlas's guess expects to fail multiplied by GUESS_PENALTY, which finds
+        a path whose legs all pass the checks in few rounds. Then checked legs weigh their
+        quasi-static times and unchecked ones their fastest times, and the search goes on
+        within max_rounds; a shortest path whose legs are all checked is then optimal, and
+        otherwise the best fully checked one is returned."""
+        import networkx as nx
+
+        lo, hi = options.dc
+        if not nx.has_path(self.search, self.source, self.sink):
+            return self._cut_off(f"before any stability check: no chain of waypoints with {lo} < |dc| < {hi} and feasible straight control segments joins them")
+        graph = self.built.graph
+        for _ in range(options.max_rounds):
+            try:
+                path = nx.shortest_path(self.search, self.source, self.sink, weight="weight")
+            except nx.NetworkXNoPath:
+                if self.found:
+                    break
+                return self._cut_off(f"by the continuation checks: every path through the graph has a leg that fails them (legs failed: {self._counts()})")
+            hops = sorted({(u[0], v[0]) for u, v in zip(path[1:-1], path[2:-1]) if u[1] == v[1] and "valid" not in graph.edges[u[0], v[0]]})
+            if not hops:
+                if self.found:
+                    break
+                self.found = True
+                for u, v, d in self.search.edges(data=True):
+                    if u != self.source and v != self.sink and u[1] == v[1]:
+                        d["weight"] = self.quasi_static.get((u[0], v[0]), graph.edges[u[0], v[0]]["weight"])
+                continue
+            links = [model.links if per_point is None else int(max(per_point[u], per_point[v])) for u, v in hops]
+            self._check(model, links, hops, options)
+        if not self.found:
+            return f"no path passed the continuation checks within {options.max_rounds} rounds (legs failed: {self._counts()})"
+        return None
+
+    def _check(self, model: LumpedModel, links: list[int], hops: list[tuple[int, int]], options: _Options) -> None:
+        """Checks the legs ``hops`` (leg ``k`` with ``links[k]`` links) in one batch: the
+        valid ones get their quasi-static weights, the others leave the search."""
+        built, max_lambda = self.built, options.max_lambda
+        out = _check_hops(model, links, [built.config(u) for u, _ in hops], [tuple(built.ctrl[built.index[v]]) for _, v in hops],
+                          Tbar_max=built.Tbar_max, threads=options.threads, give_up_above=max_lambda)
         for k, (u, v) in enumerate(hops):
-            arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
+            arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], built.config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
             lam = float(out["max_lambda"][k])
             # A leg given up on over max_lambda was not evaluated to its end: no gains.
-            speed, acceleration = _path_limits(out, k, transient) if lam <= max_lambda else (0.0, 0.0)
+            speed, acceleration = _path_limits(out, k, options.transient) if lam <= max_lambda else (0.0, 0.0)
             ok = arrived and lam <= max_lambda and speed > 0 and acceleration > 0
-            edge = graph.edges[u, v]
+            edge = built.graph.edges[u, v]
             edge.update(valid=ok, max_lambda=lam, arrived=arrived, end=tuple(float(x) for x in out["end"][k]), path_limits=(float(speed), float(acceleration)))
             if ok:
-                quasi_static[u, v] = weight(index[u], index[v], speed, acceleration)
-                for leg in range(legs):
-                    search.edges[(u, leg), (v, leg)].update(valid=True, weight=quasi_static[u, v] if found else edge["weight"])
+                self.quasi_static[u, v] = built.weight(built.index[u], built.index[v], speed, acceleration)
+                for leg in range(self.legs):
+                    self.search.edges[(u, leg), (v, leg)].update(valid=True, weight=self.quasi_static[u, v] if self.found else edge["weight"])
             else:
-                failures[out["outcome"][k] if out["outcome"][k] != "reached" else
-                         "arrives at another configuration" if not arrived else
-                         f"lambda_max > {max_lambda} 1/s" if lam > max_lambda else "not quasi-static (a singular Jacobian)"] += 1
-                search.remove_edges_from(((u, leg), (v, leg)) for leg in range(legs))
-    if not found:
-        counts = ", ".join(f"{n} {why}" for why, n in failures.most_common())
-        return Plan([], [], [], None, graph, f"no path passed the continuation checks within {max_rounds} rounds (legs failed: {counts})", described)
-    checked = search.edge_subgraph((u, v) for u, v, d in search.edges(data=True) if d.get("valid") or u == source or v == sink or u[1] != v[1])
-    path = nx.shortest_path(checked, source, sink, weight="weight")
-    waypoints = [path[1][0]]
-    goal_at, lambdas, limits = [], [], []
-    for u, v in zip(path[1:-1], path[2:]):
-        if v == sink or u[1] != v[1]:
-            goal_at.append(len(waypoints) - 1)
-        else:
-            waypoints.append(v[0])
-            lambdas.append(graph.edges[u[0], v[0]]["max_lambda"])
-            limits.append(graph.edges[u[0], v[0]]["path_limits"])
-    trajectory = None
-    if len(waypoints) > 1:
-        holds = np.zeros(len(waypoints))
-        holds[goal_at] = hold
-        trajectory = quasi_static_trajectory(model, robot, [config(n) for n in waypoints], hold=holds, path_limits=limits, Tbar_max=Tbar_max)
-    return Plan([config(n) for n in waypoints], goal_at, lambdas, trajectory, graph, None, described)
+                self.failures[out["outcome"][k] if out["outcome"][k] != "reached" else
+                              "arrives at another configuration" if not arrived else
+                              f"lambda_max > {max_lambda} 1/s" if lam > max_lambda else "not quasi-static (a singular Jacobian)"] += 1
+                self.search.remove_edges_from(((u, leg), (v, leg)) for leg in range(self.legs))
+
+    def plan(self, model: LumpedModel, robot: Manipulator, hold: float, described: dict[str, Any]) -> Plan:
+        """The plan along the best path whose legs all passed their checks, held ``hold``
+        seconds at each goal."""
+        import networkx as nx
+
+        built, search = self.built, self.search
+        checked = search.edge_subgraph((u, v) for u, v, d in search.edges(data=True) if d.get("valid") or u == self.source or v == self.sink or u[1] != v[1])
+        path = nx.shortest_path(checked, self.source, self.sink, weight="weight")
+        waypoints = [path[1][0]]
+        goal_at, lambdas, limits = [], [], []
+        for u, v in zip(path[1:-1], path[2:]):
+            if v == self.sink or u[1] != v[1]:
+                goal_at.append(len(waypoints) - 1)
+            else:
+                waypoints.append(v[0])
+                lambdas.append(built.graph.edges[u[0], v[0]]["max_lambda"])
+                limits.append(built.graph.edges[u[0], v[0]]["path_limits"])
+        trajectory = None
+        if len(waypoints) > 1:
+            holds = np.zeros(len(waypoints))
+            holds[goal_at] = hold
+            # Quasi-static legs only: no dynamic column.
+            trajectory = cast(PlanTrajectory, quasi_static_trajectory(model, robot, [built.config(n) for n in waypoints], hold=holds, path_limits=limits,
+                                                                      Tbar_max=built.Tbar_max))
+        return Plan([built.config(n) for n in waypoints], goal_at, lambdas, trajectory, built.graph, None, described)
 
 
-def _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, targets, options, search, described) -> Plan:
+def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, robot: Manipulator, model: LumpedModel, usable: NDArray[np.bool_],
+                      reach: NDArray[np.bool_], targets: list[int], options: _Options, search: _DynamicSearch, described: dict[str, Any]) -> Plan:
     """The plan through goal ``k``, cut off by folds, by way of a dynamic leg: quasi-static
     legs through the goals before it to the leg's launch, the leg, and on from its goal."""
     import networkx as nx
@@ -429,35 +581,40 @@ def _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, targe
 
     g = goals[k]
     mask = usable & g.mask(atlas) if isinstance(g, Mode) else np.isin(np.arange(usable.size), targets).reshape(usable.shape)
-    cache, skip, tried = {}, [], 0
+    cache: dict[Any, dyn.Verdict] = {}
+    skip: list[tuple[float, float, float]] = []
+    tried = 0
     # A launch that quasi-static legs cannot reach after all is left out, and the next
     # dynamic leg tried.
     for _ in range(LAUNCH_ATTEMPTS):
-        leg, n = dyn.find(atlas, model, robot, reach, mask, hold=options["hold"], seed=options["seed"], threads=options["threads"], cache=cache, skip=skip, **search)
+        leg, n = dyn.find(atlas, model, robot, reach, mask, hold=options.hold, seed=options.seed, threads=options.threads, cache=cache, skip=skip, **search)
         tried += n
         if leg is None:
             why = f"goal {k + 1} is cut off from the start by folds, and none of the {tried} dynamic legs tried settled there in {dyn.SETTLE_SHARE:.0%} of an ensemble's runs"
             return Plan([], [], [], None, nx.DiGraph(), why, described)
-        before = plan(atlas, start, goals[:k] + [leg.launch], robot, model=model, **options)
+        before = plan(atlas, start, goals[:k] + [leg.launch], robot, model=model, **options.arguments())
         if before.found:
             break
         skip.append(leg.launch)
     else:
         return Plan([], [], [], None, nx.DiGraph(), f"goal {k + 1}: dynamic legs settle there from {len(skip)} launches, and quasi-static legs reach none of them ({before.reason})", described)
-    joined = _join(before, leg, robot, options["hold"])
+    joined = _join(before, leg, robot, options.hold)
     if k + 1 == len(goals):
         return joined
-    after = plan(atlas, leg.goal, goals[k + 1:], robot, model=model, dynamic=True, runs=search["runs"], dynamic_links=search["links"], budget=search["budget"], **options)
+    after = plan(atlas, leg.goal, goals[k + 1:], robot, model=model, dynamic=True, runs=search["runs"], dynamic_links=search["links"], budget=search["budget"],
+                 **options.arguments())
     if not after.found:
         return Plan([], [], [], None, after.graph, f"after the dynamic leg into goal {k + 1}, on from it: {after.reason}", described)
     return _append(joined, after)
 
 
-def _join(before: Plan, leg, robot, hold) -> Plan:
+def _join(before: Plan, leg: DynamicLeg, robot: Manipulator, hold: float) -> Plan:
     """``before`` (ending at the leg's launch, held there) followed by the dynamic leg."""
     from .dynamic import leg_trajectory
 
-    tr, lt = before.trajectory, leg_trajectory(robot, leg.controls, hold, leg.pace)
+    # Columns by name: every one is a float array.
+    tr = cast(Mapping[str, NDArray[np.float64]], before.trajectory)
+    lt = cast(Mapping[str, NDArray[np.float64]], leg_trajectory(robot, leg.controls, hold, leg.pace))
     offset = float(tr["t"][-1])
     arrive = float(lt["waypoint_times"][-1])
     # Through the leg and its hold the plan fixes the chain's mode and shape, not its phase
@@ -467,30 +624,33 @@ def _join(before: Plan, leg, robot, hold) -> Plan:
         "Lbar": np.full(n, leg.goal[0]), "Tbar": np.full(n, leg.goal[1]), "c": np.full(n, leg.goal[2]),
         "lambda_max": np.full(n, np.nan), "dynamic": np.ones(n),
     }
-    trajectory = {}
+    trajectory: dict[str, NDArray[np.float64]] = {}
     for key in ("t", "r", "omega", "h", "r_dot", "omega_dot", "h_dot"):
         trajectory[key] = np.concatenate([tr[key], lt[key][1:] + (offset if key == "t" else 0.0)])
     for key, values in extra.items():
         trajectory[key] = np.concatenate([tr.get(key, np.zeros(tr["t"].size)), values])
     trajectory["waypoint_times"] = np.append(tr["waypoint_times"], offset + arrive)
     waypoints = list(before.waypoints) + [leg.goal]
-    record = {"waypoint": len(waypoints) - 1, "launch": list(leg.launch), "controls": [list(c) for c in leg.controls], "pace": leg.pace,
-              "verdicts": [asdict(v) for v in leg.verdicts]}
-    return Plan(waypoints, list(before.goals[:-1]) + [len(waypoints) - 1], list(before.edge_lambda) + [float("nan")], trajectory, before.graph, None, before.model, list(before.dynamic) + [record])
+    record: DynamicRecord = {"waypoint": len(waypoints) - 1, "launch": list(leg.launch), "controls": [list(c) for c in leg.controls], "pace": leg.pace,
+                             "verdicts": [{"success": v.success, "distance": v.distance, "runs": v.runs, "links": v.links} for v in leg.verdicts]}
+    return Plan(waypoints, list(before.goals[:-1]) + [len(waypoints) - 1], list(before.edge_lambda) + [float("nan")], cast(PlanTrajectory, trajectory), before.graph,
+                None, before.model, list(before.dynamic) + [record])
 
 
 def _append(first: Plan, then: Plan) -> Plan:
     """``then``, which starts where ``first`` ends, after ``first``."""
-    a, b = first.trajectory, then.trajectory
+    a, b = (cast(Mapping[str, NDArray[np.float64]], p.trajectory) for p in (first, then))
     offset, shift = float(a["t"][-1]), len(first.waypoints) - 1
     column = lambda d, key: d[key] if key in d else np.zeros(d["t"].size)  # noqa: E731
     trajectory = {key: np.concatenate([column(a, key), column(b, key)[1:] + (offset if key == "t" else 0.0)]) for key in set(a) | set(b) if key != "waypoint_times"}
     trajectory["waypoint_times"] = np.concatenate([a["waypoint_times"], b["waypoint_times"][1:] + offset])
-    dynamic = list(first.dynamic) + [dict(d, waypoint=d["waypoint"] + shift) for d in then.dynamic]
-    return Plan(list(first.waypoints) + list(then.waypoints[1:]), list(first.goals) + [g + shift for g in then.goals], list(first.edge_lambda) + list(then.edge_lambda), trajectory, first.graph, None, first.model, dynamic)
+    dynamic: list[DynamicRecord] = list(first.dynamic) + [{**d, "waypoint": d["waypoint"] + shift} for d in then.dynamic]
+    return Plan(list(first.waypoints) + list(then.waypoints[1:]), list(first.goals) + [g + shift for g in then.goals], list(first.edge_lambda) + list(then.edge_lambda),
+                cast(PlanTrajectory, trajectory), first.graph, None, first.model, dynamic)
 
 
-def _candidate_edges(near, C, ctrl, robot, lo, hi, neighbours, samples=16, chunk=100_000):
+def _candidate_edges(near: NDArray[np.int64], C: NDArray[np.float64], ctrl: NDArray[np.float64], robot: Manipulator, lo: float, hi: float, neighbours: int,
+                     samples: int = 16, chunk: int = 100_000) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """The cheaply checked candidate edges: from each node ``a`` to its first
     ``neighbours`` nearest nodes ``b`` (rows of ``near``, nearest first) with
     ``lo < |c_a - c_b| < hi`` whose straight control segment is feasible for ``robot`` at
@@ -512,7 +672,7 @@ def _candidate_edges(near, C, ctrl, robot, lo, hi, neighbours, samples=16, chunk
     return a[keep], b[keep]
 
 
-def _lambda_along(atlas, cube, a, b, samples=9):
+def _lambda_along(atlas: Atlas, cube: NDArray[np.float64], a: NDArray[np.int64], b: NDArray[np.int64], samples: int = 9) -> NDArray[np.float64]:
     """The largest of the atlas's ``lambda_max``, interpolated linearly on its grid, along
     the straight lines in the cube from ``cube[a]`` to ``cube[b]``."""
     from scipy.interpolate import RegularGridInterpolator
@@ -531,24 +691,24 @@ def _lambda_along(atlas, cube, a, b, samples=9):
     return at(points.reshape(-1, 3)).reshape(a.size, samples).max(axis=1)
 
 
-def _check_hops(model, links, starts, targets, **options) -> dict:
+def _check_hops(model: LumpedModel, links: Sequence[int], starts: Sequence[Sequence[float]], targets: Sequence[Sequence[float]], **options: Any) -> EdgeChecks:
     """:func:`~rotchain.continuation.check_edges` of the legs ``starts -> targets``, leg
     ``k`` with ``model.with_links(links[k])``: one batch per number of links, the results
     put back in the legs' order."""
-    links = np.asarray(links)
-    out = None
-    for n in np.unique(links):
-        legs = np.flatnonzero(links == n)
-        part = check_edges(model if n == model.links else model.with_links(int(n)), [starts[k] for k in legs], [targets[k] for k in legs], **options)
-        if out is None:
+    counts = np.asarray(links)
+    out: dict[str, list[Any]] = {}
+    for n in np.unique(counts):
+        legs = np.flatnonzero(counts == n).tolist()
+        part = cast(Mapping[str, Sequence[Any]], check_edges(model if n == model.links else model.with_links(int(n)), [starts[k] for k in legs], [targets[k] for k in legs], **options))
+        if not out:
             out = {key: [None] * len(starts) for key in part}
         for key, values in part.items():
             for j, k in enumerate(legs):
                 out[key][k] = values[j]
-    return {key: np.asarray(v) if key != "outcome" else list(v) for key, v in out.items()}
+    return cast(EdgeChecks, {key: np.asarray(v) if key != "outcome" else list(v) for key, v in out.items()})
 
 
-def _path_limits(gains, k, transient):
+def _path_limits(gains: EdgeChecks, k: int, transient: float) -> tuple[float, float]:
     """The path speed (1/s) and acceleration (1/s^2) of leg ``k`` of an edge check that keep
     it quasi-static: the lag ``lag_gain ds/dt`` and the oscillations left by the four
     changes of acceleration of a bang-coast-bang profile, ``4 transient_gain d2s/dt2``,
@@ -559,7 +719,8 @@ def _path_limits(gains, k, transient):
     return float(speed), float(acceleration)
 
 
-def quasi_static_trajectory(model, robot, waypoints, hold=0.0, transient=2e-3, path_limits=None, Tbar_max=42.0) -> dict:
+def quasi_static_trajectory(model: LumpedModel, robot: Manipulator, waypoints: Sequence[Sequence[float]], hold: ArrayLike = 0.0, transient: float = 2e-3,
+                            path_limits: ArrayLike | None = None, Tbar_max: float = 42.0) -> PlannedTrajectory:
     """The timed controls that lead the chain through the configurations ``waypoints``
     (rows ``(Lbar, Tbar, c)``) along straight control segments, each as fast as ``robot``
     allows while the chain's lag and the free oscillations it is left with stay below
@@ -574,21 +735,28 @@ def quasi_static_trajectory(model, robot, waypoints, hold=0.0, transient=2e-3, p
     >>> f"{t['waypoint_times'][1]:.1f} s", round(float(t["c"][-1]), 6)
     ('2.1 s', 0.45)
     """
-    waypoints = [tuple(float(x) for x in w) for w in waypoints]
-    configurations = [model.chain.configuration(*w) for w in waypoints]
+    points = [(float(L), float(T), float(c)) for L, T, c in waypoints]
+    configurations = [model.chain.configuration(*w) for w in points]
     controls = np.array([(q.r, q.omega, q.h) for q in configurations])
     if path_limits is None:
         if not (np.isfinite(transient) and transient > 0):
             raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
-        gains = check_edges(model, waypoints[:-1], controls[1:], Tbar_max=Tbar_max)
-        path_limits = [_path_limits(gains, k, transient) for k in range(len(waypoints) - 1)]
-    holds = np.broadcast_to(np.asarray(hold, dtype=np.float64), (len(waypoints),))
+        gains = check_edges(model, points[:-1], controls[1:], Tbar_max=Tbar_max)
+        path_limits = [_path_limits(gains, k, transient) for k in range(len(points) - 1)]
+    holds = np.broadcast_to(np.asarray(hold, dtype=np.float64), (len(points),))
     trajectory = robot.time_parameterise(controls, hold=holds, path_limits=path_limits)
-    trajectory.update(_along(model, waypoints, controls, holds, trajectory, Tbar_max))
-    return trajectory
+    return {**trajectory, **_along(model, points, controls, holds, trajectory, Tbar_max)}
 
 
-def _along(model, waypoints, controls, holds, trajectory, Tbar_max) -> dict:
+class _Along(TypedDict):
+    Lbar: NDArray[np.float64]
+    Tbar: NDArray[np.float64]
+    c: NDArray[np.float64]
+    lambda_max: NDArray[np.float64]
+
+
+def _along(model: LumpedModel, waypoints: list[tuple[float, float, float]], controls: NDArray[np.float64], holds: NDArray[np.float64],
+           trajectory: Trajectory, Tbar_max: float) -> _Along:
     """The planned configuration ``Lbar, Tbar, c`` and its ``lambda_max`` at every sample
     of the trajectory: during holds the waypoint, on each leg the branch the continuation
     follows, at the point of it whose controls the robot has reached."""
@@ -600,6 +768,7 @@ def _along(model, waypoints, controls, holds, trajectory, Tbar_max) -> dict:
     lam = np.full(len(t), np.nan)
     for k in range(len(waypoints) - 1):
         br = follow(model.chain, waypoints[k], [controls[k + 1]], model=model, Tbar_max=Tbar_max)
+        assert br.lambda_max is not None
         lam[last == k] = br.lambda_max[0]
         lam[last == k + 1] = br.lambda_max[-1]
         on = (t > wt[k] + holds[k]) & (t < wt[k + 1])

@@ -4,9 +4,21 @@ rotchain stays cheap and works without a display."""
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from types import ModuleType
+
+    from .atlas import Atlas
+    from .chain import Chain
+    from .configuration import Configuration, LumpedEquilibrium
+    from .manipulator import Manipulator
+    from .planner import Plan
+    from .simulation import Simulation
 
 
-def _pyplot():
+def _pyplot() -> ModuleType:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -15,7 +27,7 @@ def _pyplot():
     return plt
 
 
-def shapes(configurations, path, lumped=None, title=None):
+def shapes(configurations: Sequence[Configuration], path: str, lumped: Sequence[LumpedEquilibrium] | None = None, title: str | None = None) -> str:
     """Draws the shapes ``rho(s)`` against ``z(s)`` of ``configurations`` (as in the paper's
     Fig. 1b) into the PNG file ``path``; ``lumped``, if given, is a list of
     :class:`~rotchain.LumpedEquilibrium` (one per configuration) whose nodes are marked.
@@ -47,18 +59,18 @@ def shapes(configurations, path, lumped=None, title=None):
     return _save(fig, path)
 
 
-def _save(fig, path):
+def _save(fig: Any, path: str) -> str:
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=130)
     _pyplot().close(fig)
     return path
 
 
-def _mode_colors(k):
+def _mode_colors(k: int) -> str:
     return f"C{int(k) % 10}"
 
 
-def stable_region(atlas, path, max_points=40000):
+def stable_region(atlas: Atlas, path: str, max_points: int = 40000) -> str:
     """The stable configurations of the atlas in the cube, coloured by mode (the paper's
     Fig. 4/5); at most ``max_points`` of them are drawn (an even subsample)."""
     import numpy as np
@@ -87,7 +99,7 @@ def stable_region(atlas, path, max_points=40000):
     return _save(fig, path)
 
 
-def lambda_slices(atlas, path, Tbar=None):
+def lambda_slices(atlas: Atlas, path: str, Tbar: Sequence[float] | None = None) -> str:
     """``lambda_max`` over ``(c, Lbar)`` at three values of ``Tbar`` (the paper's Fig. 6),
     with the stability boundary drawn in black."""
     import numpy as np
@@ -114,7 +126,7 @@ def lambda_slices(atlas, path, Tbar=None):
     return _save(fig, path)
 
 
-def fold_regions(atlas, path, c=None):
+def fold_regions(atlas: Atlas, path: str, c: Sequence[float] | None = None) -> str:
     """The regions of the cube between folds (:func:`~rotchain.folds.regions`) over
     ``(Tbar, Lbar)`` at three values of ``c``, with the stable configurations marked by
     their lobes: quasi-static manipulation keeps the chain in the region it starts in."""
@@ -146,7 +158,7 @@ def fold_regions(atlas, path, c=None):
     return _save(fig, path)
 
 
-def stable_shapes(atlas, chain, path, per_mode=3, modes=4):
+def stable_shapes(atlas: Atlas, chain: Chain, path: str, per_mode: int = 3, modes: int = 4) -> str:
     """Shapes of a few of the most stable configurations of each of the first ``modes``
     modes, spread over ``Lbar``."""
     import numpy as np
@@ -176,11 +188,11 @@ def stable_shapes(atlas, chain, path, per_mode=3, modes=4):
     return _save(fig, path)
 
 
-def _letters(n):
+def _letters(n: int) -> list[str]:
     return [chr(ord("A") + k) if k < 26 else str(k) for k in range(n)]
 
 
-def plan_path(atlas, plan, robot, path, max_points=30000):
+def plan_path(atlas: Atlas, plan: Plan, robot: Manipulator, path: str, max_points: int = 30000) -> str:
     """The plan's path through the stable feasible configurations of the cube (the paper's
     Fig. 7a), waypoints lettered A, B, ..."""
     import numpy as np
@@ -211,13 +223,15 @@ def plan_path(atlas, plan, robot, path, max_points=30000):
     return _save(fig, path)
 
 
-def plan_controls(plan, path):
+def plan_controls(plan: Plan, path: str) -> str:
     """The plan's control histories with the waypoints marked (the paper's Fig. 7b)."""
     plt = _pyplot()
     t = plan.trajectory
+    if t is None:
+        raise ValueError("the plan has no trajectory to draw")
     fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
-    for ax, (key, scale, label) in zip(axes, (("r", 1e3, r"$r$ (mm, signed)"), ("omega", 1.0, r"$\omega$ (rad/s)"), ("h", 1e3, r"$h$ (mm)"))):
-        ax.plot(t["t"], t[key] * scale, lw=1.8)
+    for ax, (control, scale, label) in zip(axes, ((t["r"], 1e3, r"$r$ (mm, signed)"), (t["omega"], 1.0, r"$\omega$ (rad/s)"), (t["h"], 1e3, r"$h$ (mm)"))):
+        ax.plot(t["t"], control * scale, lw=1.8)
         for name, tw in zip(_letters(len(t["waypoint_times"])), t["waypoint_times"]):
             ax.axvline(tw, color="0.7", lw=0.8)
             ax.text(tw, ax.get_ylim()[1], name, ha="center", va="bottom", fontsize=9)
@@ -228,7 +242,7 @@ def plan_controls(plan, path):
     return _save(fig, path)
 
 
-def simulation_shapes(sim, path, snapshots=6):
+def simulation_shapes(sim: Simulation, path: str, snapshots: int = 6) -> str:
     """Snapshots of the simulated chain in the rotating frame (x against z)."""
     import numpy as np
 
@@ -247,7 +261,7 @@ def simulation_shapes(sim, path, snapshots=6):
     return _save(fig, path)
 
 
-def simulation_modes(sim, path, goal_times=()):
+def simulation_modes(sim: Simulation, path: str, goal_times: Sequence[float] = ()) -> str:
     """Crossings and lobes of the simulated chain over time, goal times marked, and below
     them its distance from the plan when the run has one."""
     plt = _pyplot()
@@ -270,7 +284,7 @@ def simulation_modes(sim, path, goal_times=()):
     return _save(fig, path)
 
 
-def simulation_animation(sim, path, frames=150, fps=15):
+def simulation_animation(sim: Simulation, path: str, frames: int = 150, fps: int = 15) -> str:
     """A GIF of the simulated chain in the rotating frame, ``x`` and ``y`` against ``z``
     (the plane of a steady shape, and out of it), at ``frames`` times evenly spread over the
     run."""
@@ -292,7 +306,7 @@ def simulation_animation(sim, path, frames=150, fps=15):
     axes[0].set_ylabel("z (mm)")
     title = fig.suptitle("")
 
-    def draw(f):
+    def draw(f: int) -> tuple[Any, ...]:
         for line, k in zip(lines, (0, 1)):
             line.set_data(x[f, :, k], x[f, :, 2])
         title.set_text(f"t = {sim.t[f]:.1f} s: crossings {sim.crossings[f]}, lobes {sim.lobes[f]}")

@@ -3,14 +3,22 @@ perturbed runs judged window by window."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from .configuration import Configuration
 from .manipulator import Manipulator
 from .runs import drive_columns, start_state
 from .planar_modes import THRESHOLD, planar_modes, steady_distance
 from .stability import LumpedModel
+
+if TYPE_CHECKING:
+    from ._core import EnsembleRecord, RunRecord
+    from .chain import Chain
 
 #: How the links may be modelled: rigid rods with their mass spread along them (adaptive,
 #: error-controlled steps), or the lumped model's point masses on stiff springs (velocity
@@ -59,15 +67,15 @@ class Simulation:
         What ran it.
     """
 
-    t: np.ndarray
-    positions: np.ndarray
-    rotating: np.ndarray
-    crossings: np.ndarray
-    lobes: np.ndarray
-    out_of_plane: np.ndarray
-    energy: np.ndarray
-    max_stretch: np.ndarray
-    distance: np.ndarray | None
+    t: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    rotating: NDArray[np.float64]
+    crossings: NDArray[np.int64]
+    lobes: NDArray[np.int64]
+    out_of_plane: NDArray[np.float64]
+    energy: NDArray[np.float64]
+    max_stretch: NDArray[np.float64]
+    distance: NDArray[np.float64] | None
     dt: float
     link_model: str
     engine: str
@@ -96,7 +104,7 @@ class Perturbation:
     controls: float = 5e-4
     knots: float = 5.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("velocity", "timing", "controls"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
@@ -128,9 +136,9 @@ class Window:
 
     start: float
     end: float
-    modes: dict
+    modes: dict[tuple[int, int], float]
     distance: float
-    nearest: tuple | None
+    nearest: tuple[float, float, float] | None
     out_of_plane: float
 
     def fraction(self, crossings: int, lobes: int) -> float:
@@ -144,7 +152,7 @@ class EnsembleRun:
     frames (the samples inside the windows)."""
 
     timing: float
-    windows: list
+    windows: list[Window]
     simulation: Simulation | None
 
 
@@ -152,34 +160,34 @@ class EnsembleRun:
 class Ensemble:
     """Perturbed runs of one trajectory (:func:`simulate_ensemble`)."""
 
-    runs: list
+    runs: list[EnsembleRun]
     perturbation: Perturbation
     seed: int
 
-    def fraction(self, window: int, crossings: int, lobes: int) -> np.ndarray:
+    def fraction(self, window: int, crossings: int, lobes: int) -> NDArray[np.float64]:
         """Per run, the fraction of window ``window`` spent in mode ``(crossings, lobes)``."""
         return np.array([run.windows[window].fraction(crossings, lobes) for run in self.runs])
 
-    def distance(self, window: int) -> np.ndarray:
+    def distance(self, window: int) -> NDArray[np.float64]:
         """Per run, the median distance (m) to the nearest steady configuration in window
         ``window``."""
         return np.array([run.windows[window].distance for run in self.runs])
 
 
-def _positive(name, value):
+def _positive(name: str, value: float) -> float:
     value = float(value)
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
     return value
 
 
-def _choice(name, value, choices):
+def _choice(name: str, value: str, choices: Sequence[str]) -> str:
     if value not in choices:
         raise ValueError(f"{name} = {value!r} is not one of {choices}")
     return value
 
 
-def _check_robot(robot: Manipulator | None, trajectory):
+def _check_robot(robot: Manipulator | None, trajectory: Mapping[str, Any]) -> None:
     """Raises where the trajectory leaves the robot's feasible controls."""
     if robot is None:
         return
@@ -191,7 +199,7 @@ def _check_robot(robot: Manipulator | None, trajectory):
         raise ValueError(f"the trajectory breaks the robot's limits first at t = {t[i]:.4g} s (r = {r[i]:.5g} m, omega = {omega[i]:.5g} rad/s, h = {h[i]:.5g} m)")
 
 
-def _simulation(model: LumpedModel, out: dict, trajectory, link_model: str, engine: str, plan: bool = True) -> Simulation:
+def _simulation(model: LumpedModel, out: RunRecord, trajectory: Mapping[str, Any], link_model: str, engine: str, plan: bool = True) -> Simulation:
     """A Simulation from the engine's raw run (``plan``: with its distance from a plan
     that the trajectory carries)."""
     th, p = out["theta"], out["positions"]
@@ -214,7 +222,9 @@ def _simulation(model: LumpedModel, out: dict, trajectory, link_model: str, engi
     )
 
 
-def _plan_distance(model: LumpedModel, t, rotating, trajectory, link_model: str):
+def _plan_distance(
+    model: LumpedModel, t: NDArray[np.float64], rotating: NDArray[np.float64], trajectory: Mapping[str, Any], link_model: str
+) -> NDArray[np.float64] | None:
     """Distance from the planned configurations along a trajectory that carries them, in
     the links' own steady shapes."""
     if not all(k in trajectory for k in ("Lbar", "Tbar", "c")) or t.size == 0:
@@ -235,8 +245,8 @@ def _plan_distance(model: LumpedModel, t, rotating, trajectory, link_model: str)
 
 def simulate(
     model: LumpedModel,
-    start,
-    trajectory,
+    start: Configuration | Sequence[float],
+    trajectory: Mapping[str, Any],
     duration: float | None = None,
     output_dt: float = 0.01,
     link_model: str = "rods",
@@ -294,14 +304,14 @@ def simulate(
     return _simulation(model, out, trajectory, link_model, engine)
 
 
-def _window_candidates(chain, window, trajectory) -> list:
+def _window_candidates(chain: Chain, window: tuple[float, float], trajectory: Mapping[str, Any]) -> list[Configuration]:
     """The steady configurations that the robot's controls at the window's end admit."""
     tt = np.asarray(trajectory["t"], dtype=float)
     r, omega, h = (float(np.interp(window[1], tt, np.asarray(trajectory[k], dtype=float))) for k in ("r", "omega", "h"))
     return chain.solve_controls(abs(r), omega, h)
 
 
-def _window_summary(chain, sim: Simulation, window, candidates, timing: float, threshold: float) -> Window:
+def _window_summary(chain: Chain, sim: Simulation, window: tuple[float, float], candidates: list[Configuration], timing: float, threshold: float) -> Window:
     """One run's window: its modes, and its distance from the steady configurations
     ``candidates`` of the controls at the window's end."""
     start, end = window
@@ -321,12 +331,12 @@ def _window_summary(chain, sim: Simulation, window, candidates, timing: float, t
 
 def simulate_ensemble(
     model: LumpedModel,
-    start,
-    trajectory,
+    start: Configuration | Sequence[float],
+    trajectory: Mapping[str, Any],
     runs: int = 20,
     perturb: Perturbation = Perturbation(),
     seed: int = 0,
-    windows=None,
+    windows: Sequence[tuple[float, float]] | None = None,
     duration: float | None = None,
     output_dt: float = 0.02,
     link_model: str = "rods",
@@ -359,29 +369,47 @@ def simulate_ensemble(
     ([1.0, 1.0, 1.0, 1.0], True)
     """
     _choice("link_model", link_model, LINK_MODELS)
+    runs = _runs(runs, perturb)
+    _check_robot(robot, trajectory)
+    drive = drive_columns(trajectory)
+    duration = float(drive[0][-1]) if duration is None else _positive("duration", duration)
+    spans = _windows(windows, duration)
+    x0, v0 = start_state(model, start, trajectory, link_model)
+    raw = model._core.ensemble(
+        x0, v0, drive, duration, _positive("output_dt", output_dt), link_model, runs, int(seed),
+        perturb.velocity, perturb.timing, perturb.controls, perturb.knots, float(rtol), float(atol), spans, threads,
+    )
+    return _ensemble(model, raw, trajectory, spans, link_model, frames, threshold, perturb, int(seed))
+
+
+def _runs(runs: int, perturb: Perturbation) -> int:
+    """The checked size of an ensemble, after checking its perturbation."""
     runs = int(runs)
     if runs < 1:
         raise ValueError(f"runs = {runs} is outside its allowed range [1, inf)")
     if not isinstance(perturb, Perturbation):
         raise ValueError(f"perturb = {perturb!r} must be a rotchain.Perturbation")
-    _check_robot(robot, trajectory)
-    drive = drive_columns(trajectory)
-    duration = float(drive[0][-1]) if duration is None else _positive("duration", duration)
+    return runs
+
+
+def _windows(windows: Sequence[tuple[float, float]] | None, duration: float) -> list[tuple[float, float]]:
+    """The checked windows of an ensemble of runs ``duration`` s long: by default its last 5 s."""
     if windows is None:
         windows = [(max(duration - 5.0, 0.0), duration)]
-    windows = [(float(a), float(b)) for a, b in windows]
-    for a, b in windows:
+    spans = [(float(a), float(b)) for a, b in windows]
+    for a, b in spans:
         if not (0 <= a <= b <= duration):
             raise ValueError(f"window ({a}, {b}) is outside [0, duration = {duration}] or ends before it starts")
-    x0, v0 = start_state(model, start, trajectory, link_model)
-    raw = model._core.ensemble(
-        x0, v0, drive, duration, _positive("output_dt", output_dt), link_model, runs, int(seed),
-        perturb.velocity, perturb.timing, perturb.controls, perturb.knots, float(rtol), float(atol), windows, threads,
-    )
+    return spans
+
+
+def _ensemble(model: LumpedModel, raw: list[EnsembleRecord], trajectory: Mapping[str, Any], windows: list[tuple[float, float]], link_model: str,
+              frames: bool, threshold: float, perturb: Perturbation, seed: int) -> Ensemble:
+    """The ensemble of the engine's raw runs, each summarised window by window."""
     candidates = [_window_candidates(model.chain, w, trajectory) for w in windows]
     out = []
     for member in raw:
         sim = _simulation(model, member, trajectory, link_model, "rotchain", plan=frames)
         summary = [_window_summary(model.chain, sim, w, c, member["timing"], threshold) for w, c in zip(windows, candidates)]
         out.append(EnsembleRun(member["timing"], summary, sim if frames else None))
-    return Ensemble(out, perturb, int(seed))
+    return Ensemble(out, perturb, seed)

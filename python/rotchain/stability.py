@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .chain import PAPER_STIFFNESS, Chain, _count
@@ -43,6 +46,37 @@ class Air:
     density: float = 1.225
     c_f: float = 0.038
     c_n: float = 1.17
+
+
+class ChainMetadata(TypedDict):
+    """A :class:`~rotchain.Chain` as plain data: its constructor's arguments."""
+
+    length: float
+    density: float
+    diameter: float
+    g: float
+    fixed_end: str
+
+
+class AirMetadata(TypedDict):
+    """An :class:`Air` as plain data: its fields."""
+
+    density: float
+    c_f: float
+    c_n: float
+
+
+class ModelMetadata(TypedDict):
+    """A :class:`LumpedModel` as plain data (:meth:`LumpedModel.to_metadata`), as an
+    atlas's metadata holds it."""
+
+    chain: ChainMetadata
+    air: AirMetadata | None
+    links: int
+    stiffness: float
+    equilibrium: str
+    eigensolver: str
+    mass: str
 
 
 class LumpedModel:
@@ -85,16 +119,24 @@ class LumpedModel:
     True
     """
 
+    chain: Chain
+    links: int
+    stiffness: float
+    air: Air | None
+    equilibrium_kind: str
+    eigensolver: str
+    mass: str
+
     def __init__(
         self,
         chain: Chain,
-        links=10,
-        stiffness=PAPER_STIFFNESS,
+        links: int = 10,
+        stiffness: float = PAPER_STIFFNESS,
         air: Air | None = Air(),
-        equilibrium="drag-free",
-        eigensolver="auto",
-        mass="points",
-    ):
+        equilibrium: str = "drag-free",
+        eigensolver: str = "auto",
+        mass: str = "points",
+    ) -> None:
         if equilibrium not in EQUILIBRIA:
             raise ValueError(f"equilibrium = {equilibrium!r} is not one of {EQUILIBRIA}")
         if eigensolver not in EIGENSOLVERS:
@@ -131,7 +173,52 @@ class LumpedModel:
         links = _count("links", links, 2)
         return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver, self.mass)
 
-    def equilibrium(self, Lbar, Tbar, c) -> LumpedEquilibrium:
+    def to_metadata(self) -> ModelMetadata:
+        """The model as plain data (JSON-ready): how an atlas's metadata records the model
+        it was made with, and what :meth:`from_metadata` rebuilds it from.
+
+        >>> meta = LumpedModel(Chain(), links=20, mass="rods").to_metadata()
+        >>> meta["links"], meta["mass"], meta["chain"]["length"], meta["air"]["c_n"]
+        (20, 'rods', 0.5, 1.17)
+        """
+        chain, air = self.chain, self.air
+        return {
+            "chain": {"length": chain.length, "density": chain.density, "diameter": chain.diameter, "g": chain.g, "fixed_end": chain.fixed_end},
+            "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
+            "links": self.links,
+            "stiffness": self.stiffness,
+            "equilibrium": self.equilibrium_kind,
+            "eigensolver": self.eigensolver,
+            "mass": self.mass,
+        }
+
+    @classmethod
+    def from_metadata(cls, metadata: Mapping[str, Any], links: ArrayLike | None = None) -> LumpedModel:
+        """The model that ``metadata`` describes: an atlas's metadata, a plan's ``model``, or
+        :meth:`to_metadata`'s record (a missing ``equilibrium``, ``eigensolver`` or ``mass``
+        is the default's). With ``links`` (a number, or an atlas's links per point), the same
+        chain with the most of them, as :meth:`with_links` makes it: over an atlas converged
+        per point, the model converged everywhere on the legs between its configurations.
+
+        >>> model = LumpedModel(Chain(), links=10, stiffness=1e6)
+        >>> again = LumpedModel.from_metadata(model.to_metadata())
+        >>> repr(again) == repr(model), LumpedModel.from_metadata(model.to_metadata(), links=[[10, 40], [20, 10]]).stiffness
+        (True, 4000000.0)
+        """
+        ch = metadata["chain"]
+        air = None if metadata["air"] is None else Air(**metadata["air"])
+        model = cls(
+            Chain(ch["length"], ch["density"], ch["diameter"], ch["g"], ch["fixed_end"]),
+            links=metadata["links"],
+            stiffness=metadata["stiffness"],
+            air=air,
+            equilibrium=metadata.get("equilibrium", "drag-free"),
+            eigensolver=metadata.get("eigensolver", "auto"),
+            mass=metadata.get("mass", "points"),
+        )
+        return model if links is None else model.with_links(int(np.max(links)))
+
+    def equilibrium(self, Lbar: float, Tbar: float, c: float) -> LumpedEquilibrium:
         """The equilibrium the model is linearised about at ``(Lbar, Tbar, c)``: the
         drag-free one of the recursion (see :meth:`Chain.lumped`), or with
         ``equilibrium="with_air"`` the exact one with air, where drag makes the chain trail
@@ -141,7 +228,7 @@ class LumpedModel:
             return LumpedEquilibrium(**self._core.air_equilibrium(float(Lbar), float(Tbar), float(c)))
         return self.chain.lumped(Lbar, Tbar, c, links=self.links, stiffness=self.stiffness, mass=self.mass)
 
-    def steady_shape(self, Lbar, Tbar, c, r=None, h=None) -> np.ndarray:
+    def steady_shape(self, Lbar: float, Tbar: float, c: float, r: float | None = None, h: float | None = None) -> NDArray[np.float64]:
         """Node positions ``(links + 1, 3)`` (m) of the chain turning steadily at
         ``(Lbar, Tbar, c)``, in the rotating frame, as it really hangs: with air, the
         equilibrium with air (trailing out of its plane), whatever the Jacobian is
@@ -160,15 +247,15 @@ class LumpedModel:
             r, h = top[0], top[2]
         return self._core.steady_shapes(np.array([[Lbar, Tbar, c]], dtype=float), np.array([[r, h]], dtype=float))[0]
 
-    def jacobian(self, Lbar, Tbar, c) -> np.ndarray:
+    def jacobian(self, Lbar: float, Tbar: float, c: float) -> NDArray[np.float64]:
         """The Jacobian ``df/dy`` (shape ``(6 (N-1), 6 (N-1))``) at the equilibrium."""
         return self._core.jacobian(float(Lbar), float(Tbar), float(c))
 
-    def eigenvalues(self, Lbar, Tbar, c) -> np.ndarray:
+    def eigenvalues(self, Lbar: float, Tbar: float, c: float) -> NDArray[np.complex128]:
         """Eigenvalues of :meth:`jacobian` (1/s), complex."""
         return self._core.eigenvalues(float(Lbar), float(Tbar), float(c))
 
-    def lambda_max(self, Lbar, Tbar, c) -> float:
+    def lambda_max(self, Lbar: float, Tbar: float, c: float) -> float:
         """The largest real part of the eigenvalues (1/s), by the model's ``eigensolver``.
 
         >>> fine = LumpedModel(Chain(), links=80)

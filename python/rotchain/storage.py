@@ -12,11 +12,14 @@ import os
 import pathlib
 import tempfile
 import zipfile
+from collections.abc import Iterable, Mapping
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._core import __version__
-from .atlas import AXES, CONVERGED_VARIABLES, VARIABLES, Atlas, described
+from .variables import AXES, CONVERGED_VARIABLES, VARIABLES, described
 
 FORMAT = "rotchain-atlas"
 #: Bumped when the layout or the meaning of a field changes; files of other versions are
@@ -26,15 +29,37 @@ FORMAT_VERSION = 2
 HDF5_SUFFIXES = (".h5", ".hdf5", ".nc")
 
 
-def flat_metadata(metadata: dict) -> dict:
+class Grid(Protocol):
+    """What is written of an atlas (:class:`~rotchain.Atlas` is one)."""
+
+    Lbar: NDArray[np.float64]
+    Tbar: NDArray[np.float64]
+    c: NDArray[np.float64]
+    metadata: dict[str, Any]
+
+    @property
+    def data(self) -> dict[str, NDArray[Any]]: ...
+
+
+class Contents(NamedTuple):
+    """What an atlas file holds, in the order of :class:`~rotchain.Atlas`'s arguments."""
+
+    Lbar: NDArray[np.float64]
+    Tbar: NDArray[np.float64]
+    c: NDArray[np.float64]
+    data: dict[str, NDArray[Any]]
+    metadata: dict[str, Any]
+
+
+def flat_metadata(metadata: Mapping[str, Any]) -> dict[str, str | int | float]:
     """Metadata as file attributes: scalars and strings stay, the rest becomes JSON."""
-    out = {}
+    out: dict[str, str | int | float] = {}
     for key, value in metadata.items():
         out[key] = value if isinstance(value, (str, int, float)) and not isinstance(value, bool) else json.dumps(value)
     return out
 
 
-def _unflatten(attrs) -> dict:
+def _unflatten(attrs: Mapping[str, Any]) -> dict[str, Any]:
     out = {}
     for key, value in attrs.items():
         if isinstance(value, bytes):
@@ -59,7 +84,8 @@ def _kind(path: pathlib.Path) -> str:
     raise ValueError(f"atlas file {str(path)!r} must end in one of {HDF5_SUFFIXES + ('.npz',)}")
 
 
-def save(atlas: Atlas, path) -> None:
+def save(atlas: Grid, path: str | os.PathLike[str]) -> None:
+    """Writes ``atlas`` to ``path`` (see :meth:`rotchain.Atlas.save`)."""
     path = pathlib.Path(path)
     kind = _kind(path)
     directory = path.parent if str(path.parent) else pathlib.Path(".")
@@ -82,7 +108,7 @@ def save(atlas: Atlas, path) -> None:
         raise
 
 
-def _write_hdf5(atlas: Atlas, tmp: str, meta: dict) -> None:
+def _write_hdf5(atlas: Grid, tmp: str, meta: Mapping[str, Any]) -> None:
     import h5py
 
     with h5py.File(tmp, "w") as f:
@@ -101,13 +127,13 @@ def _write_hdf5(atlas: Atlas, tmp: str, meta: dict) -> None:
             f.attrs[key] = value
 
 
-def _write_npz(atlas: Atlas, tmp: str, meta: dict) -> None:
+def _write_npz(atlas: Grid, tmp: str, meta: Mapping[str, Any]) -> None:
     arrays = {axis: getattr(atlas, axis) for axis in AXES} | atlas.data
     with open(tmp, "wb") as fh:
         np.savez_compressed(fh, **arrays, __metadata__=np.array(json.dumps(meta)))
 
 
-def _check(meta: dict, path, names) -> dict:
+def _check(meta: Mapping[str, Any], path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Any]:
     """The atlas metadata of ``path``, whose arrays are ``names``; a ``ValueError`` for
     another format, version, or arrays this rotchain does not know."""
     if meta.get("format") != FORMAT:
@@ -124,7 +150,9 @@ def _check(meta: dict, path, names) -> dict:
     return {k: v for k, v in meta.items() if k not in ("format", "format_version")}
 
 
-def load(path) -> Atlas:
+def load(path: str | os.PathLike[str]) -> Contents:
+    """The axes, variables and metadata of the atlas file ``path`` (see
+    :meth:`rotchain.Atlas.load`)."""
     path = pathlib.Path(path)
     kind = _kind(path)
     if not path.is_file():
@@ -148,4 +176,5 @@ def load(path) -> Atlas:
         # A corrupted or truncated file: h5py raises OSError, numpy BadZipFile or EOFError,
         # and a file missing a variable KeyError.
         raise ValueError(f"{str(path)!r} is not a readable rotchain atlas: {e}") from None
-    return Atlas(*axes, data, meta)
+    Lbar, Tbar, c = axes
+    return Contents(Lbar, Tbar, c, data, meta)

@@ -5,20 +5,60 @@ from __future__ import annotations
 import datetime
 import os
 import time
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Protocol, TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from . import __version__
-from .atlas import STABILITY_TOLERANCE, Atlas
+from ._core import __version__
+from .atlas import Atlas
 from .chain import _count
 from .stability import LumpedModel
+from .variables import STABILITY_TOLERANCE
+
+if TYPE_CHECKING:
+    from dask.distributed import Client
 
 #: Seconds of work per call into Rust: short enough that Ctrl-C (which Python acts on
 #: between calls) stops a sweep within a second, long enough that the calls cost nothing.
 CHUNK_SECONDS = 0.25
 
+#: Flat arrays of points or of their records.
+_Flat = NDArray[np.float64]
 
-def _axis(name: str, values, lo: float, hi: float) -> np.ndarray:
+
+class SweepOptions(TypedDict):
+    """:func:`sweep`'s options that the Rust sweep of each chunk of points takes."""
+
+    converge: bool
+    min_links: int
+    max_links: int
+    lambda_rtol: float
+    lambda_atol: float
+    rtol: float
+    atol: float
+    threads: int | None
+
+
+class ConvergenceCheck(TypedDict):
+    """``atlas.metadata["convergence"]``: the verdicts and ``lambda_max`` of a random sample
+    of the grid recomputed with twice the links."""
+
+    links: int
+    sample: int
+    seed: int
+    verdict_changed: float
+    median_change: float
+
+
+class _Progress(Protocol):
+    def update(self, n: int) -> object: ...
+
+    def set_description(self, desc: str) -> None: ...
+
+
+def _axis(name: str, values: ArrayLike, lo: float, hi: float) -> NDArray[np.float64]:
     a = np.asarray(values, dtype=np.float64)
     if a.ndim != 1 or a.size == 0:
         raise ValueError(f"{name} grid must be a non-empty 1-D array, got shape {a.shape}")
@@ -31,7 +71,20 @@ def _axis(name: str, values, lo: float, hi: float) -> np.ndarray:
     return a
 
 
-def _run(compute, points, bar) -> dict[str, np.ndarray]:
+def _axes(
+    model: LumpedModel, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The checked grid axes; with the top end fixed, every ``Tbar`` above every ``Lbar``."""
+    axes = (_axis("Lbar", Lbar, 0.0, np.inf), _axis("Tbar", Tbar, 0.0, np.inf), _axis("c", c, 0.0, 1.0))
+    if model.chain.fixed_end == "top" and axes[1][0] <= axes[0][-1]:
+        raise ValueError(
+            f"Tbar grid starts at {axes[1][0]:g}; with the top end fixed every Tbar must exceed every Lbar "
+            f"(up to {axes[0][-1]:g}), or the tension goes slack"
+        )
+    return axes
+
+
+def _run(compute: Callable[[_Flat, _Flat, _Flat], dict[str, NDArray[Any]]], points: Sequence[_Flat], bar: _Progress) -> dict[str, NDArray[Any]]:
     """``compute`` (a Rust sweep of flat point arrays, returning a dict of arrays) over the
     flat points, in chunks of about CHUNK_SECONDS."""
     n = points[0].size
@@ -39,7 +92,7 @@ def _run(compute, points, bar) -> dict[str, np.ndarray]:
     while done < n:
         stop = min(n, done + chunk)
         t0 = time.perf_counter()
-        parts.append(compute(*(p[done:stop] for p in points)))
+        parts.append(compute(points[0][done:stop], points[1][done:stop], points[2][done:stop]))
         elapsed = time.perf_counter() - t0
         bar.update(stop - done)
         done = stop
@@ -47,7 +100,7 @@ def _run(compute, points, bar) -> dict[str, np.ndarray]:
     return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
 
 
-def records(model: LumpedModel, L, T, C, options: dict) -> dict[str, np.ndarray]:
+def records(model: LumpedModel, L: _Flat, T: _Flat, C: _Flat, options: SweepOptions) -> dict[str, NDArray[Any]]:
     """The Rust sweep of the flat points ``L, T, C`` (contiguous arrays), with the links of
     ``model`` or, with ``options["converge"]``, links chosen per point; ``options`` are
     :func:`sweep`'s (``rtol``, ``atol``, ``threads``, ``min_links``, ``max_links``,
@@ -58,17 +111,35 @@ def records(model: LumpedModel, L, T, C, options: dict) -> dict[str, np.ndarray]
     return model._core.sweep(L, T, C, o["rtol"], o["atol"], o["threads"])
 
 
-def _metadata(model, seconds, check, options) -> dict:
+def _options(
+    model: LumpedModel,
+    converge: bool,
+    convergence: int,
+    min_links: int | None,
+    max_links: int,
+    lambda_rtol: float,
+    lambda_atol: float,
+    rtol: float,
+    atol: float,
+    threads: int | None,
+) -> SweepOptions:
+    """The checked options of the Rust sweep (``convergence``: the points of the check)."""
+    if converge:
+        if convergence:
+            raise ValueError(f"convergence = {convergence}: a converged atlas (converge=True) checks every point itself")
+        min_links = model.links if min_links is None else _count("min_links", min_links, 2)
+        max_links = _count("max_links", max_links, min_links)
+        for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
+    return {"converge": bool(converge), "min_links": int(min_links or model.links), "max_links": int(max_links), "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol),
+            "rtol": float(rtol), "atol": float(atol), "threads": threads}
+
+
+def _metadata(model: LumpedModel, seconds: float, check: ConvergenceCheck | None, options: SweepOptions) -> dict[str, Any]:
     """How an atlas was made."""
-    chain, air = model.chain, model.air
     return {
-        "chain": {"length": chain.length, "density": chain.density, "diameter": chain.diameter, "g": chain.g, "fixed_end": chain.fixed_end},
-        "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
-        "links": model.links,
-        "stiffness": model.stiffness,
-        "equilibrium": model.equilibrium_kind,
-        "eigensolver": model.eigensolver,
-        "mass": model.mass,
+        **model.to_metadata(),
         "rtol": options["rtol"],
         "atol": options["atol"],
         "stability_tolerance": STABILITY_TOLERANCE,
@@ -78,31 +149,18 @@ def _metadata(model, seconds, check, options) -> dict:
         "threads": options["threads"] or os.cpu_count(),
         "convergence": check,
         # A converged atlas holds each lumped equilibrium's top where the continuous shape's is.
-        "converge": {**{k: options[k] for k in ("min_links", "max_links", "lambda_rtol", "lambda_atol")}, "pinned": "controls"}
+        "converge": {"min_links": options["min_links"], "max_links": options["max_links"], "lambda_rtol": options["lambda_rtol"],
+                     "lambda_atol": options["lambda_atol"], "pinned": "controls"}
         if options["converge"]
         else None,
     }
 
 
 def sweep(
-    model: LumpedModel,
-    Lbar,
-    Tbar,
-    c,
-    threads=None,
-    progress=True,
-    convergence=0,
-    seed=0,
-    converge=False,
-    min_links=None,
-    max_links=640,
-    lambda_rtol=0.05,
-    lambda_atol=1e-3,
-    client=None,
-    store=None,
-    chunk=20000,
-    rtol=1e-10,
-    atol=1e-12,
+    model: LumpedModel, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, threads: int | None = None, progress: bool = True,
+    convergence: int = 0, seed: int = 0, converge: bool = False, min_links: int | None = None, max_links: int = 640,
+    lambda_rtol: float = 0.05, lambda_atol: float = 1e-3, client: Client | None = None, store: str | os.PathLike[str] | None = None,
+    chunk: int = 20000, rtol: float = 1e-10, atol: float = 1e-12,
 ) -> Atlas:
     """The stability atlas of ``model`` on the grid ``Lbar x Tbar x c`` (1-D, strictly
     increasing, inside the cube).
@@ -137,61 +195,78 @@ def sweep(
     >>> atlas.shape, atlas.lambda_max.dtype
     ((2, 2, 2), dtype('float64'))
     """
-    from tqdm.auto import tqdm
-
-    top = model.chain.fixed_end == "top"
-    axes = [_axis("Lbar", Lbar, 0.0, np.inf), _axis("Tbar", Tbar, 0.0, np.inf), _axis("c", c, 0.0, 1.0)]
-    if top and axes[1][0] <= axes[0][-1]:
-        raise ValueError(
-            f"Tbar grid starts at {axes[1][0]:g}; with the top end fixed every Tbar must exceed every Lbar "
-            f"(up to {axes[0][-1]:g}), or the tension goes slack"
-        )
+    axes = _axes(model, Lbar, Tbar, c)
     if threads is not None:
         threads = _count("threads", threads, 1)
     convergence = _count("convergence", convergence, 0)
-    if converge:
-        if convergence:
-            raise ValueError(f"convergence = {convergence}: a converged atlas (converge=True) checks every point itself")
-        min_links = model.links if min_links is None else _count("min_links", min_links, 2)
-        max_links = _count("max_links", max_links, min_links)
-        for name, value in (("lambda_rtol", lambda_rtol), ("lambda_atol", lambda_atol)):
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value} is outside its allowed range (0, inf)")
-    options = {"converge": bool(converge), "min_links": int(min_links or model.links), "max_links": int(max_links), "lambda_rtol": float(lambda_rtol), "lambda_atol": float(lambda_atol),
-               "rtol": float(rtol), "atol": float(atol), "threads": threads}
-    shape = tuple(a.size for a in axes)
+    options = _options(model, converge, convergence, min_links, max_links, lambda_rtol, lambda_atol, rtol, atol, threads)
     started = time.perf_counter()
     check, distributed = None, None
     if client is not None:
-        from .distributed import run_chunks
-
-        if store is None:
-            raise ValueError("a distributed sweep (client=...) needs store=, a directory every worker can write")
-        if convergence:
-            raise ValueError(f"convergence = {convergence}: the check is not distributed; use converge=True for a converged atlas")
-        flat, distributed = run_chunks(client, model, axes, options, store, _count("chunk", chunk, 1), progress)
+        flat, distributed = _on_cluster(client, model, axes, options, store, chunk, convergence, progress)
     else:
-        points = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
-        n = points[0].size
-        with tqdm(total=n + convergence, unit="config", disable=not progress, desc="sweep", smoothing=0.1) as bar:
-            flat = _run(lambda L, T, C: records(model, L, T, C, options), points, bar)
-            if convergence:
-                rng = np.random.default_rng(seed)
-                pick = np.sort(rng.choice(n, size=min(convergence, n), replace=False))
-                finer = model.with_links(2 * model.links)
-                bar.set_description(f"check with {finer.links} links")
-                fine = _run(lambda L, T, C: records(finer, L, T, C, {**options, "converge": False}), [p[pick] for p in points], bar)["lambda_max"]
-                coarse = flat["lambda_max"][pick]
-                changed = (coarse <= STABILITY_TOLERANCE) != (fine <= STABILITY_TOLERANCE)
-                check = {
-                    "links": finer.links,
-                    "sample": int(pick.size),
-                    "seed": int(seed),
-                    "verdict_changed": float(changed.mean()),
-                    "median_change": float(np.median(np.abs(fine - coarse))),
-                }
+        flat, check = _here(model, axes, options, convergence, seed, progress)
     metadata = _metadata(model, time.perf_counter() - started, check, options)
     if distributed:
         metadata["distributed"] = distributed
+    shape = tuple(a.size for a in axes)
     data = {name: arr.reshape(shape) for name, arr in flat.items()}
     return Atlas(*axes, data, metadata)
+
+
+def _here(
+    model: LumpedModel, axes: Sequence[NDArray[np.float64]], options: SweepOptions, convergence: int, seed: int, progress: bool
+) -> tuple[dict[str, NDArray[Any]], ConvergenceCheck | None]:
+    """The flat records of the grid ``axes`` computed on this machine, and the check of
+    ``convergence`` random points (``seed``) with twice the links, if any."""
+    from tqdm.auto import tqdm
+
+    points = [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
+    n = points[0].size
+    with tqdm(total=n + convergence, unit="config", disable=not progress, desc="sweep", smoothing=0.1) as bar:
+        flat = _run(lambda L, T, C: records(model, L, T, C, options), points, bar)
+        check = _convergence_check(model, points, flat["lambda_max"], options, convergence, seed, bar) if convergence else None
+    return flat, check
+
+
+def _convergence_check(
+    model: LumpedModel, points: Sequence[_Flat], coarse_all: _Flat, options: SweepOptions, convergence: int, seed: int, bar: _Progress
+) -> ConvergenceCheck:
+    """``lambda_max`` (``coarse_all``, at each of the flat ``points``) against twice the
+    links at ``convergence`` random points."""
+    n = points[0].size
+    rng = np.random.default_rng(seed)
+    pick = np.sort(rng.choice(n, size=min(convergence, n), replace=False))
+    finer = model.with_links(2 * model.links)
+    bar.set_description(f"check with {finer.links} links")
+    fine = _run(lambda L, T, C: records(finer, L, T, C, {**options, "converge": False}), [p[pick] for p in points], bar)["lambda_max"]
+    coarse = coarse_all[pick]
+    changed = (coarse <= STABILITY_TOLERANCE) != (fine <= STABILITY_TOLERANCE)
+    return {
+        "links": finer.links,
+        "sample": int(pick.size),
+        "seed": int(seed),
+        "verdict_changed": float(changed.mean()),
+        "median_change": float(np.median(np.abs(fine - coarse))),
+    }
+
+
+def _on_cluster(
+    client: Client,
+    model: LumpedModel,
+    axes: Sequence[NDArray[np.float64]],
+    options: SweepOptions,
+    store: str | os.PathLike[str] | None,
+    chunk: int,
+    convergence: int,
+    progress: bool,
+) -> tuple[dict[str, NDArray[Any]], dict[str, int]]:
+    """The flat records of the grid ``axes`` computed by ``client``'s cluster into ``store``
+    (:func:`rotchain.distributed.run_chunks`), and the summary of the run."""
+    from .distributed import run_chunks
+
+    if store is None:
+        raise ValueError("a distributed sweep (client=...) needs store=, a directory every worker can write")
+    if convergence:
+        raise ValueError(f"convergence = {convergence}: the check is not distributed; use converge=True for a converged atlas")
+    return run_chunks(client, model, records, axes, options, store, _count("chunk", chunk, 1), progress)

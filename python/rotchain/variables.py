@@ -1,0 +1,42 @@
+"""What an atlas holds: its variables with their units and descriptions, its axes, and
+the growth rate below which a configuration counts as stable. The atlas and its files
+both read them here."""
+
+from __future__ import annotations
+
+#: The atlas's variables: units and descriptions (they become attributes in the files).
+VARIABLES: dict[str, tuple[str, str]] = {
+    "lambda_max": ("1/s", "largest real part of the eigenvalues of the lumped model's Jacobian"),
+    "crossings": ("1", "axis crossings of the continuous shape (the paper's mode number)"),
+    "lobes": ("1", "half-waves of the continuous shape"),
+    "r": ("m", "signed attachment radius of the continuous shape"),
+    "h": ("m", "height of the top end above the fixed end, continuous shape"),
+    "r_discrete": ("m", "signed attachment radius of the lumped equilibrium"),
+    "h_discrete": ("m", "height of the top node of the lumped equilibrium"),
+    "omega": ("rad/s", "rotation speed"),
+    "T": ("N", "vertical force at the fixed end"),
+    "max_tension": ("N", "largest tension along the continuous shape"),
+}
+
+#: The variables of an atlas whose links were chosen per point (``sweep(converge=True)``).
+CONVERGED_VARIABLES: dict[str, tuple[str, str]] = {
+    "links": ("1", "links of the lumped model the point was computed with"),
+    "converged": ("1", "whether the last doubling of the links kept the verdict and lambda_max"),
+}
+
+#: The grid's axes, in the order of the arrays' dimensions.
+AXES: dict[str, str] = {
+    "Lbar": "L omega^2 / g, dimensionless rotation speed",
+    "Tbar": "T omega^2 / (mu g^2), dimensionless bottom tension",
+    "c": "rho'(0), slope of the chain at the fixed end",
+}
+
+#: Growth rate (1/s) at or below which a configuration counts as stable. It absorbs the
+#: round-off of the eigenvalues (below 1e-9 1/s) without air, where a stable spectrum lies
+#: on the imaginary axis; 1e-6 1/s is an e-folding time of eleven days.
+STABILITY_TOLERANCE = 1e-6
+
+
+def described(name: str) -> tuple[str, str]:
+    """Units and description of an atlas variable."""
+    return VARIABLES[name] if name in VARIABLES else CONVERGED_VARIABLES[name]
