@@ -40,3 +40,29 @@ def test_the_stubs_match_the_compiled_core(tmp_path):
     pytest.importorskip("mypy.stubtest")
     run = subprocess.run([sys.executable, "-m", "mypy.stubtest", "rotchain._core", "--ignore-missing-stub"], capture_output=True, text=True, cwd=tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
+
+
+def _readme_script() -> str:
+    """The README's Python examples as one script: the doctest prompts' source lines."""
+    text = (PACKAGE.parents[1] / "README.md").read_text()
+    lines, inside = [], False
+    for line in text.splitlines():
+        if line.startswith("```"):
+            inside = line.strip() == "```python"
+            continue
+        if inside and line.startswith((">>> ", "... ")):
+            lines.append(line[4:])
+        elif inside and line in (">>>", "..."):
+            lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def test_the_readme_examples_type_check(tmp_path):
+    # A user's code as the README shows it: checked against the package's annotations.
+    api = pytest.importorskip("mypy.api")
+    script = tmp_path / "readme_examples.py"
+    script.write_text(_readme_script())
+    assert "rotchain.sweep(" in script.read_text()
+    # Without --ignore-missing-imports: a rotchain that mypy cannot find fails the test.
+    out, err, status = api.run(["--strict-optional", "--cache-dir", str(tmp_path / "cache"), "--no-error-summary", str(script)])
+    assert status == 0, out + err

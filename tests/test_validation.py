@@ -129,15 +129,30 @@ def test_bad_inverse_parameters(chain, args, kwargs, name):
         chain.solve_controls(*args, **kwargs)
 
 
-def test_threads_must_be_positive(chain):
+@pytest.mark.parametrize("threads", [0, -1, rotchain._core.MAX_THREADS + 1, 1.5])
+def test_threads_must_be_a_count_the_core_allows(chain, threads):
     with pytest.raises(ValueError, match="threads"):
-        chain.forward(1.0, 1.0, 0.5, threads=0)
+        chain.forward(1.0, 1.0, 0.5, threads=threads)
 
 
 def test_a_failing_integration_is_reported_not_nan(chain):
     # A step budget far too small for the integration: the error says so.
-    with pytest.raises(rotchain.ConvergenceError, match="did not converge"):
+    with pytest.raises(rotchain.ConvergenceError, match="did not converge") as caught:
         chain._core.forward(np.array([40.0]), np.array([1e-6]), np.array([0.999]), 1e-14, 1e-300, None)
+    # The exception lives under the package, as users import it.
+    assert type(caught.value).__module__ == "rotchain" and isinstance(caught.value, RuntimeError)
+
+
+def test_names_of_choices_come_from_the_core_and_unknown_ones_are_refused(chain):
+    core = rotchain._core
+    assert rotchain.stability.MASSES == core.MASSES and rotchain.stability.EIGENSOLVERS == core.EIGENSOLVERS
+    assert tuple(rotchain.atlas.VARIABLES) == core.RECORD_FIELDS and rotchain.continuation.OUTCOMES == core.OUTCOMES
+    assert (rotchain.Chain().length, rotchain.Air().c_n, rotchain.PAPER_STIFFNESS) == (core.PAPER_CHAIN["length"], core.PAPER_AIR["c_n"], core.PAPER_STIFFNESS)
+    # The core refuses a name it does not know, listing those it does.
+    with pytest.raises(ValueError, match="mass = 'beads' is not one of 'points', 'rods'"):
+        core.LumpedModel(chain._core, 10, 1e6, None, False, "auto", "beads")
+    with pytest.raises(ValueError, match="eigensolver = 'qr' is not one of 'auto', 'dense', 'structured'"):
+        core.LumpedModel(chain._core, 10, 1e6, None, False, "qr", "points")
 
 
 @pytest.mark.parametrize("omega", [0.0, -1.0, np.nan, np.inf])

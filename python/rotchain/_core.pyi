@@ -12,6 +12,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 __version__: str
+OUTCOMES: tuple[str, ...]
+EIGENSOLVERS: tuple[str, ...]
+MASSES: tuple[str, ...]
+LINK_MODELS: tuple[str, ...]
+FIXED_ENDS: tuple[str, ...]
+RECORD_FIELDS: tuple[str, ...]
+CONVERGED_FIELDS: tuple[str, ...]
+FORWARD_FIELDS: tuple[str, ...]
+PAPER_STIFFNESS: float
+PAPER_CHAIN: dict[str, float]
+PAPER_AIR: dict[str, float]
+MIN_STEP: float
+STRUCTURED_FROM_LINKS: int
+MAX_THREADS: int
 
 class ConvergenceError(RuntimeError):
     """A numerical method of rotchain did not converge; the message says which and where."""
@@ -62,6 +76,9 @@ class EdgeRecord(TypedDict):
     lag_gain: NDArray[np.float64]
     transient_gain: NDArray[np.float64]
     slowest: NDArray[np.float64]
+    t: list[NDArray[np.float64]]
+    branch: list[NDArray[np.float64]]
+    lambda_along: list[NDArray[np.float64]]
 
 _Floats = NDArray[np.float64]
 
@@ -96,7 +113,6 @@ class Chain:
         c: float,
         waypoints: Sequence[tuple[float, ...]],
         max_step: float,
-        min_step: float,
         tbar_max: float,
         rtol: float,
         atol: float,

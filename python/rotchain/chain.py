@@ -11,8 +11,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .configuration import Configuration, LumpedEquilibrium
 
-#: The paper's link stiffness (N/m).
-PAPER_STIFFNESS = 8.49079e6
+#: The paper's link stiffness (N/m), for its 10 links.
+PAPER_STIFFNESS: float = _core.PAPER_STIFFNESS
 
 
 class Forward(TypedDict):
@@ -38,6 +38,16 @@ def _count(name: str, value: Any, lo: int) -> int:
     return n
 
 
+def _threads(threads: Any) -> int | None:
+    """A thread count (``None``: all cores), or a ValueError naming it."""
+    if threads is None:
+        return None
+    n = _count("threads", threads, 1)
+    if n > _core.MAX_THREADS:
+        raise ValueError(f"threads = {n} is outside its allowed range [1, {_core.MAX_THREADS}]")
+    return n
+
+
 def _points(
     Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, threads: int | None
 ) -> tuple[tuple[int, ...], tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], int | None]:
@@ -47,10 +57,8 @@ def _points(
     except ValueError:
         shapes = ", ".join(str(np.shape(a)) for a in (Lbar, Tbar, c))
         raise ValueError(f"Lbar, Tbar, c do not broadcast together: shapes {shapes}") from None
-    if threads is not None:
-        threads = _count("threads", threads, 1)
     L, T, C = (np.ascontiguousarray(a).ravel() for a in arrays)
-    return arrays[0].shape, (L, T, C), threads
+    return arrays[0].shape, (L, T, C), _threads(threads)
 
 
 class Chain:
@@ -89,7 +97,14 @@ class Chain:
     g: float
     fixed_end: str
 
-    def __init__(self, length: float = 0.5, density: float = 0.0554054, diameter: float = 0.002, g: float = 9.81, fixed_end: str = "bottom") -> None:
+    def __init__(
+        self,
+        length: float = _core.PAPER_CHAIN["length"],
+        density: float = _core.PAPER_CHAIN["density"],
+        diameter: float = _core.PAPER_CHAIN["diameter"],
+        g: float = _core.PAPER_CHAIN["g"],
+        fixed_end: str = _core.FIXED_ENDS[0],
+    ) -> None:
         self._core = _core.Chain(float(length), float(density), float(diameter), float(g), str(fixed_end))
         self.length = float(length)
         self.density = float(density)

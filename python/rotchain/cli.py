@@ -13,12 +13,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import plots
+from . import _core, plots
 from ._core import ConvergenceError, __version__
 from .chain import PAPER_STIFFNESS, Chain
 from .modes import first_modes
 from .simulation import ENGINES, LINK_MODELS
-from .stability import MASSES, Air, LumpedModel
+from .stability import EIGENSOLVERS, MASSES, Air, LumpedModel
+from .storage import SUFFIXES
 from .sweep import sweep
 
 if TYPE_CHECKING:
@@ -50,11 +51,12 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 def _chain_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("chain (defaults: the paper's chain)")
-    g.add_argument("--length", type=float, default=0.5, help="chain length L (m)")
-    g.add_argument("--density", type=float, default=0.0554054, help="linear density mu (kg/m)")
-    g.add_argument("--diameter", type=float, default=0.002, help="diameter d (m)")
-    g.add_argument("--g", type=float, default=9.81, help="gravity g (m/s^2)")
-    g.add_argument("--fixed-end", choices=("bottom", "top"), default="bottom", help="which end is fixed on the axis")
+    paper = _core.PAPER_CHAIN
+    g.add_argument("--length", type=float, default=paper["length"], help="chain length L (m)")
+    g.add_argument("--density", type=float, default=paper["density"], help="linear density mu (kg/m)")
+    g.add_argument("--diameter", type=float, default=paper["diameter"], help="diameter d (m)")
+    g.add_argument("--g", type=float, default=paper["g"], help="gravity g (m/s^2)")
+    g.add_argument("--fixed-end", choices=_core.FIXED_ENDS, default=_core.FIXED_ENDS[0], help="which end is fixed on the axis")
 
 
 def _chain(args: argparse.Namespace) -> Chain:
@@ -114,8 +116,8 @@ def _atlas(args: argparse.Namespace) -> int:
     # By default a converged atlas doubles the links up to 640, or the last doubling below.
     max_links = args.max_links or min_links * 2 ** max(0, int(np.log2(640 / min_links)))
     out = pathlib.Path(args.output)
-    if out.suffix.lower() not in (".h5", ".hdf5", ".nc", ".npz"):
-        raise ValueError(f"output {args.output!r} must end in .h5, .hdf5, .nc or .npz")
+    if out.suffix.lower() not in SUFFIXES:
+        raise ValueError(f"output {args.output!r} must end in {', '.join(SUFFIXES[:-1])} or {SUFFIXES[-1]}")
     if not out.parent.is_dir() or not os.access(out.parent, os.W_OK):
         raise ValueError(f"cannot write {args.output!r}: {str(out.parent)!r} is not a writable directory")
     model = LumpedModel(
@@ -372,8 +374,8 @@ def _atlas_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     a.add_argument("--min-links", type=int, help="fewest links a converged atlas tries: --links halved or doubled (default: the preset's, or --links)")
     a.add_argument("--max-links", type=int, help="most links a converged atlas tries: --min-links times a power of two (default: up to 640)")
     a.add_argument("--mass", choices=MASSES, help="link masses: points (the paper's) or rods (default: the preset's)")
-    a.add_argument("--eigensolver", choices=("auto", "dense", "structured"), default="auto",
-                   help="lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from 20 links)")
+    a.add_argument("--eigensolver", choices=EIGENSOLVERS, default=EIGENSOLVERS[0],
+                   help=f"lambda_max from dense eigenvalues, or by shift-invert Arnoldi on the block structure (auto: from {_core.STRUCTURED_FROM_LINKS} links)")
     a.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) whose workers compute the atlas in chunks")
     a.add_argument("--store", metavar="DIR", help="with --scheduler: the chunk files, on a file system every worker shares; a rerun skips the chunks there")
     a.add_argument("--threads", type=int, help="worker threads (default: all cores)")

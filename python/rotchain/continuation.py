@@ -10,14 +10,16 @@ from typing import TYPE_CHECKING, TypedDict
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .chain import Chain
+from . import _core
+from .chain import Chain, _threads
 from .configuration import Configuration
 
 if TYPE_CHECKING:
     from .stability import LumpedModel
 
-#: How a followed path can end.
-OUTCOMES = ("reached", "fold", "left the cube")
+#: How a followed path can end: the whole path followed, a fold, or the cube's edge.
+OUTCOMES: tuple[str, ...] = _core.OUTCOMES
+REACHED, FOLD, LEFT_CUBE = OUTCOMES
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +70,9 @@ class EdgeChecks(TypedDict):
     lag_gain: NDArray[np.float64]
     transient_gain: NDArray[np.float64]
     slowest: NDArray[np.float64]
+    t: list[NDArray[np.float64]]
+    branch: list[NDArray[np.float64]]
+    lambda_along: list[NDArray[np.float64]]
 
 
 def follow(
@@ -109,7 +114,7 @@ def follow(
     if any(len(w) != 3 for w in rows):
         raise ValueError("waypoints must be rows of (r, omega, h)")
     t, Ls, Ts, cs, outcome = chain._core.follow(
-        Lbar, Tbar, c, rows, float(max_step), 1e-7 * float(max_step), float(Tbar_max), float(rtol), float(atol)
+        Lbar, Tbar, c, rows, float(max_step), float(Tbar_max), float(rtol), float(atol)
     )
     L, T, C = (np.asarray(a) for a in (Ls, Ts, cs))
     q = chain.forward(L, T, C, rtol=rtol, atol=atol)
@@ -136,9 +141,12 @@ def check_edges(
     the chain follows its branch,
     and ``lambda_max`` of ``model`` is evaluated at every point of it.
 
-    Returns a dict: ``outcome`` (list of ``"reached"``, ``"fold"``, ``"left the cube"``),
-    ``end`` (the last configurations, shape ``(n, 3)``), ``max_lambda`` (1/s) and ``points``
-    (how many configurations each branch has). A leg whose ``lambda_max`` exceeds
+    Returns a dict: ``outcome`` (list of :data:`OUTCOMES`), ``end`` (the last
+    configurations, shape ``(n, 3)``), ``max_lambda`` (1/s), ``points`` (how many
+    configurations each branch has), the gains ``lag_gain`` (m s), ``transient_gain``
+    (m s^2) and ``slowest`` (1/s), and per leg its branch: ``t`` (path parameter),
+    ``branch`` (rows ``(Lbar, Tbar, c)``) and ``lambda_along`` (1/s, at each point
+    evaluated). A leg whose ``lambda_max`` exceeds
     ``give_up_above`` (1/s) is not evaluated beyond that point: its ``max_lambda`` is that
     first value above, a lower bound of its own (the planner's check has failed).
 
@@ -151,10 +159,7 @@ def check_edges(
     """
     starts = np.ascontiguousarray(np.atleast_2d(np.asarray(starts, dtype=np.float64)))
     targets = np.ascontiguousarray(np.atleast_2d(np.asarray(targets, dtype=np.float64)))
-    if threads is not None:
-        threads = int(threads)
-        if threads < 1:
-            raise ValueError(f"threads = {threads} is outside its allowed range [1, ...]")
+    threads = _threads(threads)
     try:
         bound = float(give_up_above)
     except (TypeError, ValueError):

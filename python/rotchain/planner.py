@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .chain import Chain, _count
-from .continuation import EdgeChecks, check_edges, follow
+from .continuation import REACHED, EdgeChecks, check_edges
 from .folds import regions
 from .manipulator import Manipulator, Trajectory
 from .stability import LumpedModel
@@ -527,7 +527,7 @@ class _LazySearch:
         out = _check_hops(model, links, [built.config(u) for u, _ in hops], [tuple(built.ctrl[built.index[v]]) for _, v in hops],
                           Tbar_max=built.Tbar_max, threads=options.threads, give_up_above=max_lambda)
         for k, (u, v) in enumerate(hops):
-            arrived = out["outcome"][k] == "reached" and np.allclose(out["end"][k], built.config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
+            arrived = out["outcome"][k] == REACHED and np.allclose(out["end"][k], built.config(v), rtol=ARRIVAL_TOLERANCE, atol=ARRIVAL_TOLERANCE)
             lam = float(out["max_lambda"][k])
             # A leg given up on over max_lambda was not evaluated to its end: no gains.
             speed, acceleration = _path_limits(out, k, options.transient) if lam <= max_lambda else (0.0, 0.0)
@@ -539,7 +539,7 @@ class _LazySearch:
                 for leg in range(self.legs):
                     self.search.edges[(u, leg), (v, leg)].update(valid=True, weight=self.quasi_static[u, v] if self.found else edge["weight"])
             else:
-                self.failures[out["outcome"][k] if out["outcome"][k] != "reached" else
+                self.failures[out["outcome"][k] if out["outcome"][k] != REACHED else
                               "arrives at another configuration" if not arrived else
                               f"lambda_max > {max_lambda} 1/s" if lam > max_lambda else "not quasi-static (a singular Jacobian)"] += 1
                 self.search.remove_edges_from(((u, leg), (v, leg)) for leg in range(self.legs))
@@ -705,7 +705,9 @@ def _check_hops(model: LumpedModel, links: Sequence[int], starts: Sequence[Seque
         for key, values in part.items():
             for j, k in enumerate(legs):
                 out[key][k] = values[j]
-    return cast(EdgeChecks, {key: np.asarray(v) if key != "outcome" else list(v) for key, v in out.items()})
+    # Per leg, the branches are lists of arrays of their own lengths.
+    ragged = ("outcome", "t", "branch", "lambda_along")
+    return cast(EdgeChecks, {key: list(v) if key in ragged else np.asarray(v) for key, v in out.items()})
 
 
 def _path_limits(gains: EdgeChecks, k: int, transient: float) -> tuple[float, float]:
@@ -738,14 +740,15 @@ def quasi_static_trajectory(model: LumpedModel, robot: Manipulator, waypoints: S
     points = [(float(L), float(T), float(c)) for L, T, c in waypoints]
     configurations = [model.chain.configuration(*w) for w in points]
     controls = np.array([(q.r, q.omega, q.h) for q in configurations])
+    if path_limits is None and not (np.isfinite(transient) and transient > 0):
+        raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
+    # The legs' branches, lambda_max along them and their gains, in one pass.
+    legs = check_edges(model, points[:-1], controls[1:], Tbar_max=Tbar_max)
     if path_limits is None:
-        if not (np.isfinite(transient) and transient > 0):
-            raise ValueError(f"transient = {transient} is outside its allowed range (0, inf) m")
-        gains = check_edges(model, points[:-1], controls[1:], Tbar_max=Tbar_max)
-        path_limits = [_path_limits(gains, k, transient) for k in range(len(points) - 1)]
+        path_limits = [_path_limits(legs, k, transient) for k in range(len(points) - 1)]
     holds = np.broadcast_to(np.asarray(hold, dtype=np.float64), (len(points),))
     trajectory = robot.time_parameterise(controls, hold=holds, path_limits=path_limits)
-    return {**trajectory, **_along(model, points, controls, holds, trajectory, Tbar_max)}
+    return {**trajectory, **_along(legs, points, controls, holds, trajectory)}
 
 
 class _Along(TypedDict):
@@ -755,11 +758,12 @@ class _Along(TypedDict):
     lambda_max: NDArray[np.float64]
 
 
-def _along(model: LumpedModel, waypoints: list[tuple[float, float, float]], controls: NDArray[np.float64], holds: NDArray[np.float64],
-           trajectory: Trajectory, Tbar_max: float) -> _Along:
+def _along(legs: EdgeChecks, waypoints: list[tuple[float, float, float]], controls: NDArray[np.float64], holds: NDArray[np.float64],
+           trajectory: Trajectory) -> _Along:
     """The planned configuration ``Lbar, Tbar, c`` and its ``lambda_max`` at every sample
-    of the trajectory: during holds the waypoint, on each leg the branch the continuation
-    follows, at the point of it whose controls the robot has reached."""
+    of the trajectory: during holds the waypoint, on each leg the branch that ``legs``
+    (:func:`~rotchain.continuation.check_edges` of the legs) followed, at the point of it
+    whose controls the robot has reached."""
     t, wt = trajectory["t"], trajectory["waypoint_times"]
     at = np.stack([trajectory["r"], trajectory["omega"], trajectory["h"]], axis=1)
     # The robot arrives at waypoint k at wt[k] and holds it; then leg k starts.
@@ -767,14 +771,13 @@ def _along(model: LumpedModel, waypoints: list[tuple[float, float, float]], cont
     cube = np.array(waypoints, dtype=float)[last]
     lam = np.full(len(t), np.nan)
     for k in range(len(waypoints) - 1):
-        br = follow(model.chain, waypoints[k], [controls[k + 1]], model=model, Tbar_max=Tbar_max)
-        assert br.lambda_max is not None
-        lam[last == k] = br.lambda_max[0]
-        lam[last == k + 1] = br.lambda_max[-1]
+        path, branch, along = legs["t"][k], legs["branch"][k], legs["lambda_along"][k]
+        lam[last == k] = along[0]
+        lam[last == k + 1] = along[-1]
         on = (t > wt[k] + holds[k]) & (t < wt[k + 1])
         d = controls[k + 1] - controls[k]
         s = np.clip((at[on] - controls[k]) @ d / (d @ d), 0.0, 1.0)
-        for j, name in enumerate(("Lbar", "Tbar", "c")):
-            cube[on, j] = np.interp(s, br.t, getattr(br, name))
-        lam[on] = np.interp(s, br.t, br.lambda_max)
+        for j in range(3):
+            cube[on, j] = np.interp(s, path, branch[:, j])
+        lam[on] = np.interp(s, path, along)
     return {"Lbar": cube[:, 0], "Tbar": cube[:, 1], "c": cube[:, 2], "lambda_max": lam}

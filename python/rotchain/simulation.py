@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import _core
 from .configuration import Configuration
 from .manipulator import Manipulator
 from .runs import drive_columns, start_state
@@ -23,7 +24,7 @@ if TYPE_CHECKING:
 #: How the links may be modelled: rigid rods with their mass spread along them (adaptive,
 #: error-controlled steps), or the lumped model's point masses on stiff springs (velocity
 #: Verlet under the springs' stability limit).
-LINK_MODELS = ("rods", "springs")
+LINK_MODELS: tuple[str, ...] = _core.LINK_MODELS
 
 #: The engines that can run a simulation: rotchain's own, or MuJoCo (the ``mujoco`` extra).
 ENGINES = ("rotchain", "mujoco")

@@ -19,12 +19,12 @@ EQUILIBRIA = ("drag-free", "with_air")
 
 #: How each link's mass may sit on the nodes: at its two ends (point masses, the paper's
 #: model) or along it as a rigid rod (the consistent mass ``m/6 [[2, 1], [1, 2]]``).
-MASSES = ("points", "rods")
+MASSES: tuple[str, ...] = _core.MASSES
 
 #: How ``lambda_max`` may be computed: all eigenvalues of the dense Jacobian
 #: (``O(N^3)``), shift-invert Arnoldi on its block-tridiagonal structure (``O(N)``), or
 #: ``auto``: dense below 20 links, where it is the faster, structured from 20.
-EIGENSOLVERS = ("auto", "dense", "structured")
+EIGENSOLVERS: tuple[str, ...] = _core.EIGENSOLVERS
 
 
 @dataclass(frozen=True)
@@ -43,9 +43,9 @@ class Air:
         the airspeed.
     """
 
-    density: float = 1.225
-    c_f: float = 0.038
-    c_n: float = 1.17
+    density: float = _core.PAPER_AIR["density"]
+    c_f: float = _core.PAPER_AIR["c_f"]
+    c_n: float = _core.PAPER_AIR["c_n"]
 
 
 class ChainMetadata(TypedDict):

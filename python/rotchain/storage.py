@@ -27,6 +27,8 @@ FORMAT = "rotchain-atlas"
 #: for a converged atlas, where its lumped equilibria are pinned.
 FORMAT_VERSION = 2
 HDF5_SUFFIXES = (".h5", ".hdf5", ".nc")
+#: Every suffix an atlas file may have.
+SUFFIXES = (*HDF5_SUFFIXES, ".npz")
 
 
 class Grid(Protocol):
@@ -81,7 +83,7 @@ def _kind(path: pathlib.Path) -> str:
         return "hdf5"
     if suffix == ".npz":
         return "npz"
-    raise ValueError(f"atlas file {str(path)!r} must end in one of {HDF5_SUFFIXES + ('.npz',)}")
+    raise ValueError(f"atlas file {str(path)!r} must end in one of {SUFFIXES}")
 
 
 def save(atlas: Grid, path: str | os.PathLike[str]) -> None:

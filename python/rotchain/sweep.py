@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._core import __version__
 from .atlas import Atlas
-from .chain import _count
+from .chain import _count, _threads
 from .stability import LumpedModel
 from .variables import STABILITY_TOLERANCE
 
@@ -196,8 +196,7 @@ def sweep(
     ((2, 2, 2), dtype('float64'))
     """
     axes = _axes(model, Lbar, Tbar, c)
-    if threads is not None:
-        threads = _count("threads", threads, 1)
+    threads = _threads(threads)
     convergence = _count("convergence", convergence, 0)
     options = _options(model, converge, convergence, min_links, max_links, lambda_rtol, lambda_atol, rtol, atol, threads)
     started = time.perf_counter()

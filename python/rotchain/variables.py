@@ -1,11 +1,13 @@
 """What an atlas holds: its variables with their units and descriptions, its axes, and
 the growth rate below which a configuration counts as stable. The atlas and its files
-both read them here."""
+both read them here; the variables' names are the Rust core's."""
 
 from __future__ import annotations
 
-#: The atlas's variables: units and descriptions (they become attributes in the files).
-VARIABLES: dict[str, tuple[str, str]] = {
+from ._core import CONVERGED_FIELDS, RECORD_FIELDS
+
+#: Units and descriptions of the record's fields, which the Rust core names.
+_DESCRIBED: dict[str, tuple[str, str]] = {
     "lambda_max": ("1/s", "largest real part of the eigenvalues of the lumped model's Jacobian"),
     "crossings": ("1", "axis crossings of the continuous shape (the paper's mode number)"),
     "lobes": ("1", "half-waves of the continuous shape"),
@@ -16,13 +18,15 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "omega": ("rad/s", "rotation speed"),
     "T": ("N", "vertical force at the fixed end"),
     "max_tension": ("N", "largest tension along the continuous shape"),
-}
-
-#: The variables of an atlas whose links were chosen per point (``sweep(converge=True)``).
-CONVERGED_VARIABLES: dict[str, tuple[str, str]] = {
     "links": ("1", "links of the lumped model the point was computed with"),
     "converged": ("1", "whether the last doubling of the links kept the verdict and lambda_max"),
 }
+
+#: The atlas's variables: units and descriptions (they become attributes in the files).
+VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in RECORD_FIELDS}
+
+#: The variables of an atlas whose links were chosen per point (``sweep(converge=True)``).
+CONVERGED_VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in CONVERGED_FIELDS}
 
 #: The grid's axes, in the order of the arrays' dimensions.
 AXES: dict[str, str] = {
