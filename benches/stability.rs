@@ -56,10 +56,7 @@ fn bench(cr: &mut Criterion) {
     let mut g = cr.benchmark_group("edge_check");
     g.sample_size(10).warm_up_time(Duration::from_millis(200)).measurement_time(Duration::from_secs(3));
     let (a, b) = (chain.point(6.571, 2.1, 0.716).unwrap(), chain.point(7.367, 2.52, 0.818).unwrap());
-    let target = {
-        let q = chain.forward(&b, &tol).unwrap();
-        [q.r, q.omega, q.h]
-    };
+    let target = chain.forward(&b, &tol).unwrap().robot();
     for n in [20usize, 40, 80] {
         for (name, solver) in [("dense", Eigensolver::Dense), ("structured", Eigensolver::Structured)] {
             let model = LumpedModel::new(chain, n, PAPER_STIFFNESS, Some(Air::default())).unwrap().solved_by(solver);

@@ -61,6 +61,11 @@ impl Controls {
     pub fn counts(&self) -> [u32; 2] {
         [self.crossings, self.lobes]
     }
+
+    /// What the robot sets: `[r, omega, h]`.
+    pub fn robot(&self) -> [f64; 3] {
+        [self.r, self.omega, self.h]
+    }
 }
 
 impl Chain {

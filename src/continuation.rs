@@ -158,7 +158,7 @@ fn solve(s: &Sensitivity, v: [f64; 2]) -> [f64; 2] {
 pub fn follow(chain: &Chain, start: &Point, waypoints: &[[f64; 3]], options: &Options, tol: &Tolerance) -> Result<Branch> {
     check_path(start, waypoints, options)?;
     let q = chain.forward(start, tol)?;
-    let mut controls = vec![[q.r, q.omega, q.h]];
+    let mut controls = vec![q.robot()];
     controls.extend_from_slice(waypoints);
     let end = waypoints.len() as f64;
     let pb = Problem { chain, path: Path { controls }, tol: *tol, tbar_max: options.tbar_max };
@@ -260,8 +260,7 @@ mod tests {
     use crate::inverse::{solve_controls, SearchBox};
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
-        let q = chain.forward(p, &Tolerance::default()).unwrap();
-        [q.r, q.omega, q.h]
+        chain.forward(p, &Tolerance::default()).unwrap().robot()
     }
 
     #[test]

@@ -125,8 +125,7 @@ mod tests {
     use crate::stability::{eigenvalues, lambda_max, Eigensolver};
 
     fn controls(chain: &Chain, p: &Point) -> [f64; 3] {
-        let q = chain.forward(p, &Tolerance::default()).unwrap();
-        [q.r, q.omega, q.h]
+        chain.forward(p, &Tolerance::default()).unwrap().robot()
     }
 
     #[test]

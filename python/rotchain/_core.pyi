@@ -11,6 +11,8 @@ from typing_extensions import Self
 import numpy as np
 from numpy.typing import NDArray
 
+from .continuation import EdgeChecks
+
 __version__: str
 OUTCOMES: tuple[str, ...]
 EIGENSOLVERS: tuple[str, ...]
@@ -66,19 +68,6 @@ class RunRecord(TypedDict):
 @type_check_only
 class EnsembleRecord(RunRecord):
     timing: float
-
-@type_check_only
-class EdgeRecord(TypedDict):
-    outcome: list[str]
-    end: NDArray[np.float64]
-    max_lambda: NDArray[np.float64]
-    points: NDArray[np.int64]
-    lag_gain: NDArray[np.float64]
-    transient_gain: NDArray[np.float64]
-    slowest: NDArray[np.float64]
-    t: list[NDArray[np.float64]]
-    branch: list[NDArray[np.float64]]
-    lambda_along: list[NDArray[np.float64]]
 
 _Floats = NDArray[np.float64]
 
@@ -179,7 +168,7 @@ class LumpedModel:
         atol: float,
         give_up_above: float,
         threads: int | None = None,
-    ) -> EdgeRecord: ...
+    ) -> EdgeChecks: ...
     def sweep(self, lbar: _Floats, tbar: _Floats, c: _Floats, rtol: float, atol: float, threads: int | None = None) -> dict[str, NDArray[Any]]: ...
     def converged_sweep(
         self,
