@@ -9,8 +9,8 @@
 //! digits).
 
 use crate::chain::Chain;
-use crate::names::Named;
 use crate::error::{check_count, check_open, Error, Result};
+use crate::names::Named;
 use crate::shape::Point;
 use nalgebra::{Matrix3, Vector3};
 

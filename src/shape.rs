@@ -6,8 +6,8 @@
 //! and the dimensionless tension is `q`. This module knows nothing of metres or seconds;
 //! [`crate::chain`] converts.
 
-use crate::names::Named;
 use crate::error::{check_open, Error, Result};
+use crate::names::Named;
 use crate::ode::{integrate, Step, Tolerance};
 use nalgebra::{SVector, Vector3};
 

@@ -6,8 +6,8 @@
 use crate::dopri5::{hermite, integrate, Control};
 pub use crate::drive::{Drive, Offsets, TopMotion};
 use crate::dynamics::{air_drag, LumpedModel};
-use crate::names::Named;
 use crate::error::{check_open, Error, Result};
+use crate::names::Named;
 use crate::rods::Rods;
 use nalgebra::Vector3;
 

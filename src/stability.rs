@@ -3,9 +3,9 @@
 //! slowest mode and the lag by the chosen method. The structured method is
 //! [`crate::spectrum`].
 
-use crate::names::Named;
 use crate::error::{Error, Result};
 use crate::jacobian::JacobianBlocks;
+use crate::names::Named;
 use crate::spectrum::{self, Search};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
