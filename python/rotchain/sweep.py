@@ -180,15 +180,15 @@ def sweep(
     ``model.links``; any power-of-two multiple or fraction of it, the same chain with its
     link stiffness scaled) it doubles them until a doubling keeps the verdict and changes
     ``lambda_max`` by at most ``max(lambda_atol, lambda_rtol |lambda_max|)`` (1/s), or
-    ``max_links`` (``min_links`` times a power of two) is reached; the atlas then has ``links`` and ``converged`` per
-    point, and its record is the one with the most links computed. Each lumped
-    equilibrium then holds its top where the continuous shape's is (``r``, ``h``), as the
-    robot does: pinned there, the verdicts settle in fewer links.
+    ``max_links`` (``min_links`` times a power of two) is reached; the atlas then has
+    ``links`` and ``converged`` per point, and its record is the one with the most links
+    computed. Each lumped equilibrium then holds its top where the continuous shape's is
+    (``r``, ``h``), as the robot does: pinned there, the verdicts settle in fewer links.
 
     With a ``dask.distributed.Client`` as ``client``, the cluster computes the atlas in
     chunks of ``chunk`` points written to the directory ``store``, and a rerun skips the
-    chunks already there (:mod:`rotchain.distributed`); the atlas is
-    the same as this machine's.
+    chunks already there (:mod:`rotchain.distributed`); the atlas is the same as this
+    machine's.
 
     >>> from rotchain import Chain, LumpedModel
     >>> atlas = sweep(LumpedModel(Chain()), [2.0, 20.0], [0.5, 5.0], [0.2, 0.6], progress=False)
