@@ -206,11 +206,6 @@ impl LumpedModel {
         Ok(LumpedModel { links, stiffness: self.stiffness * links as f64 / self.links as f64, ..*self })
     }
 
-    /// Whether the model's eigensolver works on the block structure at its number of links.
-    pub fn structured(&self) -> bool {
-        self.eigensolver.structured(self.links)
-    }
-
     /// `lambda_max` of the Jacobian `jac`, by the model's eigensolver
     /// ([`Eigensolver::lambda_max`]).
     pub fn lambda_max(&self, jac: &JacobianBlocks) -> Result<f64> {

@@ -669,7 +669,6 @@ pub fn certified_unstable(jac: &JacobianBlocks, search: &Search) -> Result<Optio
     }
 }
 
-
 /// Where the slow (transverse) band of the spectrum ends: `|lambda|` of the shortest
 /// transverse wave, `sqrt(2 kappa / mu_min)`, with `kappa` the largest transverse stiffness
 /// of a node (the smallest eigenvalue by size of a diagonal block of `K`: across the plane
@@ -1004,8 +1003,8 @@ mod tests {
 
     #[test]
     fn agrees_with_the_dense_eigenvalues_over_the_cube() {
-        // The large sample is `cargo test --release --test agreement -- --ignored --nocapture`; this one is
-        // small enough for every test run.
+        // The large sample is the ignored test `agreement` (`cargo test --release --test
+        // agreement -- --ignored --nocapture`); this one is small enough for every run.
         for (links, count, masses) in [(10, 60, Masses::Points), (20, 60, Masses::Points), (40, 30, Masses::Points), (80, 10, Masses::Points), (10, 40, Masses::Rods), (20, 40, Masses::Rods), (40, 30, Masses::Rods), (80, 10, Masses::Rods)] {
             let m = model(links).with_masses(masses);
             let (mut stable, mut unstable) = (0, 0);

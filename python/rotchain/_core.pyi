@@ -21,11 +21,9 @@ LINK_MODELS: tuple[str, ...]
 FIXED_ENDS: tuple[str, ...]
 RECORD_FIELDS: tuple[str, ...]
 CONVERGED_FIELDS: tuple[str, ...]
-FORWARD_FIELDS: tuple[str, ...]
 PAPER_STIFFNESS: float
 PAPER_CHAIN: dict[str, float]
 PAPER_AIR: dict[str, float]
-MIN_STEP: float
 STRUCTURED_FROM_LINKS: int
 MAX_THREADS: int
 

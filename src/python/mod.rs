@@ -13,8 +13,8 @@ mod convert;
 mod errors;
 mod lumped;
 
-use crate::chain::{Chain, Controls};
-use crate::continuation::{Outcome, MIN_STEP};
+use crate::chain::Chain;
+use crate::continuation::Outcome;
 use crate::dynamics::Air;
 use crate::lumped::{Masses, PAPER_STIFFNESS};
 use crate::names::Named;
@@ -47,7 +47,7 @@ fn names<'py>(py: Python<'py>, names: &[&str]) -> PyResult<Bound<'py, PyTuple>> 
 }
 
 /// The vocabulary and constants: names of choices and fields, the paper's chain, air and
-/// link stiffness, and the continuation's and threads' limits.
+/// link stiffness, and the eigensolver's and threads' limits.
 fn vocabulary(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("OUTCOMES", names(py, &Outcome::names())?)?;
@@ -57,7 +57,6 @@ fn vocabulary(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FIXED_ENDS", names(py, &FixedEnd::names())?)?;
     m.add("RECORD_FIELDS", names(py, &[&Record::FLOATS[..], &Record::COUNTS[..]].concat())?)?;
     m.add("CONVERGED_FIELDS", names(py, &CONVERGED_FIELDS)?)?;
-    m.add("FORWARD_FIELDS", names(py, &[&Controls::FLOATS[..], &Controls::COUNTS[..]].concat())?)?;
     m.add("PAPER_STIFFNESS", PAPER_STIFFNESS)?;
     let (chain, air) = (Chain::default(), Air::default());
     let paper = PyDict::new(py);
@@ -70,7 +69,6 @@ fn vocabulary(m: &Bound<'_, PyModule>) -> PyResult<()> {
         still.set_item(k, v)?;
     }
     m.add("PAPER_AIR", still)?;
-    m.add("MIN_STEP", MIN_STEP)?;
     m.add("STRUCTURED_FROM_LINKS", STRUCTURED_FROM_LINKS)?;
     m.add("MAX_THREADS", MAX_THREADS)?;
     Ok(())
