@@ -8,6 +8,7 @@
 //! tolerances; a simulation's looser ones suit the fifth-order pair.
 
 use crate::error::{Error, Result};
+use std::ops::ControlFlow;
 
 const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
 const A: [[f64; 6]; 7] = [
@@ -56,12 +57,12 @@ pub struct Accepted<'a> {
 /// Integrates from `t0` to `t1` from `y` (projected first), returning the number of
 /// accepted steps; `y` holds the final state. `f(t, y, dy)` writes the derivative;
 /// `project(t, y)` moves a state back onto the manifold; `observe` sees every accepted
-/// step in order.
+/// step in order, and may stop the integration there (`ControlFlow::Break`).
 pub fn integrate<F, P, O>(mut f: F, mut project: P, t0: f64, y: &mut [f64], t1: f64, control: &Control, mut observe: O) -> Result<usize>
 where
     F: FnMut(f64, &[f64], &mut [f64]) -> Result<()>,
     P: FnMut(f64, &mut [f64]) -> Result<()>,
-    O: FnMut(&Accepted<'_>) -> Result<()>,
+    O: FnMut(&Accepted<'_>) -> Result<ControlFlow<()>>,
 {
     let n = y.len();
     let mut k: Vec<Vec<f64>> = vec![vec![0.0; n]; 7];
@@ -100,11 +101,14 @@ where
             let t_new = t + h_now;
             project(t_new, &mut next)?;
             f(t_new, &next, &mut f1)?;
-            observe(&Accepted { t0: t, t1: t_new, y0: y, f0: &k[0], y1: &next, f1: &f1 })?;
+            let flow = observe(&Accepted { t0: t, t1: t_new, y0: y, f0: &k[0], y1: &next, f1: &f1 })?;
             y.copy_from_slice(&next);
             k[0].copy_from_slice(&f1);
             t = t_new;
             steps += 1;
+            if flow.is_break() {
+                break;
+            }
         }
         let factor = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, if err <= 1.0 { 5.0 } else { 1.0 });
         h = (h_now * factor).min(control.max_step);
@@ -154,7 +158,7 @@ mod tests {
         let run = |rtol: f64| {
             let mut y = vec![1.0, 0.0];
             let control = Control { rtol, atol: rtol, max_step: 1.0, max_steps: 1_000_000 };
-            let steps = integrate(|_, y, dy| { dy[0] = y[1]; dy[1] = -y[0]; Ok(()) }, |_, _| Ok(()), 0.0, &mut y, 10.0, &control, |_| Ok(())).unwrap();
+            let steps = integrate(|_, y, dy| { dy[0] = y[1]; dy[1] = -y[0]; Ok(()) }, |_, _| Ok(()), 0.0, &mut y, 10.0, &control, |_| Ok(ControlFlow::Continue(()))).unwrap();
             ((y[0] - 10f64.cos()).hypot(y[1] + 10f64.sin()), steps)
         };
         let (e1, s1) = run(1e-6);
@@ -173,7 +177,7 @@ mod tests {
         integrate(|_, y, dy| { dy[0] = y[1]; dy[1] = -y[0]; Ok(()) }, |_, _| Ok(()), 0.0, &mut y, 3.0, &control, |s| {
             let t = 0.5 * (s.t0 + s.t1);
             worst = worst.max((hermite(s, t, 0) - t.sin()).abs());
-            Ok(())
+            Ok(ControlFlow::Continue(()))
         })
         .unwrap();
         // h = 0.1: the Hermite error is about h^4 / 384.

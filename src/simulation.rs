@@ -10,6 +10,7 @@ use crate::error::{check_open, Error, Result};
 use crate::names::Named;
 use crate::rods::Rods;
 use nalgebra::Vector3;
+use std::ops::ControlFlow;
 
 /// A simulated run, sampled every output interval.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +30,33 @@ pub struct Run {
     pub dt: f64,
     /// Steps taken.
     pub steps: usize,
+    /// Where a run of rods stopped before its end because the chain was pulled taut.
+    pub taut: Option<Taut>,
+}
+
+/// Rigid links are a model of a chain whose elastic stretch is negligible beside its
+/// slack. A chain pulled within microns of its full length carries a tension that would
+/// stretch the real one by more than that slack; the rigid chain can then only move on a
+/// vanishing set of shapes, ever faster, and its steps shrink without bound (the project's
+/// model page, section 3). A run of rods stops there and says so.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Taut {
+    /// When, s.
+    pub t: f64,
+    /// The real chain's elastic elongation under the rods' tensions, `sum T_j / k`, m.
+    pub elongation: f64,
+    /// The slack `L - |x_N|` of the drive then, m.
+    pub slack: f64,
+}
+
+impl Taut {
+    /// The stop at time `t`, if the link tensions `tension` (N) of `model`'s chain would
+    /// stretch it by more than the slack its top at `top` leaves.
+    fn at(model: &LumpedModel, tension: &[f64], top: &Vector3<f64>, t: f64) -> Option<Taut> {
+        let elongation = tension.iter().map(|f| f.max(0.0)).sum::<f64>() / model.stiffness;
+        let slack = model.chain.length - top.norm();
+        (elongation > slack).then_some(Taut { t, elongation, slack })
+    }
 }
 
 /// How the links are modelled in a simulation.
@@ -99,7 +127,7 @@ struct Recorder<'a> {
 impl<'a> Recorder<'a> {
     fn new(duration: f64, settings: &'a Settings) -> Recorder<'a> {
         let last = (duration / settings.output_dt + 1e-9).floor() as usize;
-        let run = Run { t: vec![], positions: vec![], energy: vec![], max_stretch: vec![], theta: vec![], dt: 0.0, steps: 0 };
+        let run = Run { t: vec![], positions: vec![], energy: vec![], max_stretch: vec![], theta: vec![], dt: 0.0, steps: 0, taut: None };
         Recorder { run, output_dt: settings.output_dt, next: 0, last, windows: settings.windows.as_deref() }
     }
 
@@ -320,19 +348,22 @@ fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &D
         rec.record(t, top.theta, &xs, chain.energy(&xs, &vs), chain.length_error(&xs))
     };
     let control = Control { rtol: settings.rtol, atol: settings.atol, max_step: 0.05, max_steps: 100_000_000 };
+    let mut taut = None;
     let steps = integrate(derivative, project, 0.0, &mut y, duration, &control, |step| {
         if rec.next == 0 {
             sample(&mut rec, 0.0, step.y0)?;
         }
         while let Some(t) = rec.due(step.t1) {
-            for (i, yi) in ys.iter_mut().enumerate() {
-                *yi = hermite(step, t, i);
-            }
+            ys.iter_mut().enumerate().for_each(|(i, yi)| *yi = hermite(step, t, i));
             sample(&mut rec, t, &ys)?;
         }
-        Ok(())
+        // The integrator evaluated the derivative at the step's end last, so the work
+        // holds the tensions there.
+        let (work, x, ..) = &*cell.borrow();
+        taut = Taut::at(model, &work.tension, &x[n], step.t1);
+        Ok(if taut.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) })
     })?;
-    Ok(Run { dt: duration / steps.max(1) as f64, steps, ..rec.run })
+    Ok(Run { dt: duration / steps.max(1) as f64, steps, taut, ..rec.run })
 }
 
 #[cfg(test)]
@@ -422,9 +453,28 @@ mod tests {
             let run = simulate(&m, &x, &v, &drive, 2.0, &Settings::rods(0.05)).unwrap();
             let worst = (0..run.t.len()).map(|f| deviation(&run, &x, w, f)).fold(0.0, f64::max);
             assert!(worst < 1e-7 * m.chain.length, "air {air:?}: deviation {worst} m");
+            assert_eq!(run.taut, None);
             // Its steps follow the motion, not a spring's stiffness.
             assert!(run.dt > 100.0 * step_limit(&m), "mean step {} s", run.dt);
         }
+    }
+
+    #[test]
+    fn rods_pulled_taut_stop_where_their_tension_would_stretch_the_chain_by_its_slack() {
+        // An S turning at 28 rad/s, its top pulled up to a micron below the chain's length:
+        // the rigid chain snaps taut on the way, long before the top arrives.
+        let m = model(20, Some(Air::default()));
+        let (x, v, _, w) = rotating(&m, &m.chain.point(40.0, 9.66, 0.959).unwrap(), 1.0, LinkModel::Rods);
+        let (r0, h0, top) = (x[20][0], x[20][2], m.chain.length - 1e-6);
+        let (rise, duration) = (6.0, 8.0);
+        let z = vec![0.0; 3];
+        let drive = Drive { t: vec![0.0, rise, duration], r: vec![r0, 0.0, 0.0], r_dot: z.clone(), theta: vec![0.0, w * rise, w * duration], omega: vec![w; 3], h: vec![h0, top, top], h_dot: z, offsets: None };
+        let run = simulate(&m, &x, &v, &drive, duration, &Settings::rods(0.01)).unwrap();
+        let taut = run.taut.expect("the chain is pulled taut");
+        assert!(taut.t < rise && taut.slack > 1e-6 && taut.elongation > taut.slack, "{taut:?}");
+        assert!((run.t.last().unwrap() - taut.t).abs() <= 0.01 + 1e-9, "the frames end at the stop");
+        // Until then the steps follow the motion.
+        assert!(run.steps < 50_000, "{} steps", run.steps);
     }
 
     #[test]

@@ -151,3 +151,22 @@ def test_dynamic_planning_refuses_an_atlas_of_10_links(paper_atlas, tmp_path, ca
     paper_atlas.save(tmp_path / "atlas.h5")
     code = main(["plan", "--atlas", str(tmp_path / "atlas.h5"), "--goal", "lobes=1", "--goal", "lobes=2", "--dynamic", "-o", str(tmp_path / "p.json")])
     assert code == 2 and "at least 20 links" in capsys.readouterr().err
+
+
+def test_modes_command(chain, tmp_path, capsys):
+    import json
+
+    import rotchain
+
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=20), np.linspace(1, 40, 12), np.linspace(0.42, 21, 12), np.linspace(0.01, 0.999, 12), progress=False)
+    atlas.save(tmp_path / "atlas.h5")
+    args = ["modes", "--atlas", str(tmp_path / "atlas.h5"), "--quiet", "-o", str(tmp_path / "modes.json")]
+    assert main([*args, "--mode", "0"]) == 0
+    text = capsys.readouterr().out
+    assert "1 (0 crossings)" in text and "yes" in text
+    doc = json.loads((tmp_path / "modes.json").read_text())
+    row = doc["modes"][0]
+    assert doc["format"] == "rotchain-modes" and row["crossings"] == 0 and row["found"] and row["duration"] > 0 and row["usable"] > 0
+    held = ", ".join(str(k) for k in np.unique(atlas.crossings))
+    assert main([*args, "--mode", "9"]) == 2
+    assert f"it holds crossings {held}" in capsys.readouterr().err

@@ -41,3 +41,24 @@ def test_bad_input():
         planar_modes(np.zeros((5, 3)), threshold=1.0)
     with pytest.raises(ValueError, match="shape"):
         planar_modes(np.zeros((5, 2)))
+
+
+def test_near_the_axis_the_goal_is_judged_by_its_distance_too():
+    from rotchain.planar_modes import goal_frames
+
+    chain = rotchain.Chain()
+    goal = chain.configuration(34.62, 1.839, 0.1)
+    radius = np.abs(goal.rho).max()
+    exact = shape(goal)
+    # The top 28 um off the axis, its radius 1.6 mm: a top held across the axis by as
+    # little gives the shape one more crossing.
+    across = exact.copy()
+    across[-1, 0] = -goal.r
+    wide = across * np.array([1.5, 1.0, 1.0])
+    m = planar_modes(np.stack([exact, across, wide]))
+    assert m.crossings.tolist() == [goal.crossings, goal.crossings + 1, goal.crossings + 1]
+    inside, distance = goal_frames(chain, m, goal, near=0.3)
+    assert distance[0] < 1e-9 and distance[1] == pytest.approx(2 * goal.r, rel=1e-3) and distance[2] > 0.3 * radius
+    # Counted alone, the crossed frames are in another mode; within the tolerance of the
+    # goal's shape, one of them is in the goal's; far from it, not.
+    assert inside.tolist() == [True, True, False]

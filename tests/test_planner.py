@@ -95,7 +95,8 @@ def test_bad_starts_and_goals(atlas):
         plan(atlas, atlas.point(unstable), Mode(crossings=1), robot)
     with pytest.raises(ValueError, match="not feasible"):
         plan(atlas, "rest", atlas.point(np.argwhere(atlas.stable & (atlas.omega > 5))[0]), rotchain.Manipulator(omega_max=5.0))
-    with pytest.raises(ValueError, match="no stable feasible configuration of Mode"):
+    held = ", ".join(str(v) for v in np.unique(atlas.crossings))
+    with pytest.raises(ValueError, match=f"holds no configuration of Mode.*the crossings it holds are {held}$"):
         plan(atlas, "rest", Mode(crossings=9), robot)
     with pytest.raises(ValueError, match="'rest'"):
         plan(atlas, "moving", Mode(crossings=1), robot)

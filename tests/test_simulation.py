@@ -117,3 +117,27 @@ def test_mujoco_missing_names_the_extra(chain, monkeypatch):
         rotchain.simulate(model, q, hold(q, 0.1), engine="mujoco")
     with pytest.raises(ImportError, match=r"rotchain\[mujoco\]"):
         rotchain.mujoco_engine._mujoco()
+
+
+def taut_leg(chain):
+    """An S turning at 28 rad/s whose top the robot pulls to a micron below the chain's
+    length, and the trajectory that does it."""
+    s = chain.configuration(40.0, 9.66, 0.959)
+    goal = chain.configuration(34.62, 1.839, 0.01)
+    assert chain.length - np.hypot(goal.r, goal.h) < 2e-6
+    controls = [(s.r, s.omega, s.h), (np.sign(s.r) * abs(goal.r), goal.omega, goal.h)]
+    return s, rotchain.Manipulator.paper().time_parameterise(controls, hold=[0.0, 5.0])
+
+
+def test_rods_pulled_taut_stop_there_and_say_so(chain):
+    model = rotchain.LumpedModel(chain, links=20, mass="rods")
+    s, traj = taut_leg(chain)
+    with pytest.warns(RuntimeWarning, match="pulled taut"):
+        sim = rotchain.simulate(model, s, traj, output_dt=0.05)
+    arrive = traj["waypoint_times"][-1]
+    assert sim.taut is not None and sim.taut.t < arrive and sim.taut.elongation > sim.taut.slack > 1e-6
+    assert sim.t[-1] == pytest.approx(sim.taut.t, abs=0.05)
+    # The ensemble's runs stop alike, and none of them settles.
+    ens = rotchain.simulate_ensemble(model, s, traj, runs=2, windows=[(arrive, traj["t"][-1])])
+    assert all(run.taut is not None for run in ens.runs)
+    assert all(run.windows[0].distance == np.inf for run in ens.runs)

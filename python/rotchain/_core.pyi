@@ -62,6 +62,7 @@ class RunRecord(TypedDict):
     max_stretch: NDArray[np.float64]
     dt: float
     steps: int
+    taut: NDArray[np.float64]
 
 @type_check_only
 class EnsembleRecord(RunRecord):

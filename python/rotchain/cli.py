@@ -1,5 +1,5 @@
-"""The command line: ``rotchain atlas``, ``plan``, ``simulate``, ``shapes`` (also
-``python -m rotchain``)."""
+"""The command line: ``rotchain atlas``, ``plan``, ``modes``, ``simulate``, ``shapes``
+(also ``python -m rotchain``)."""
 
 from __future__ import annotations
 
@@ -191,7 +191,7 @@ def _plan(args: argparse.Namespace) -> int:
     began = time.perf_counter()
     result = plan(atlas, _target(args.start), goals, robot, max_lambda=args.max_lambda, dc=tuple(args.dc), cost=args.cost,
                   transient=args.transient, nodes=args.nodes, neighbours=args.neighbours, hold=args.hold, max_rounds=args.max_rounds,
-                  dynamic=args.dynamic, runs=args.runs)
+                  dynamic=args.dynamic, runs=args.runs, budget=args.budget, progress=not args.quiet)
     took = time.perf_counter() - began
     graph = result.graph
     assert graph is not None  # a plan just made has its search graph
@@ -224,6 +224,23 @@ def _plan(args: argparse.Namespace) -> int:
         ]
         print("figures: " + ", ".join(paths))
     return 0
+
+
+def _modes(args: argparse.Namespace) -> int:
+    from .atlas import Atlas
+    from .mode_survey import save, survey
+
+    atlas = Atlas.load(args.atlas)
+    attempts = survey(atlas, _robot(args.robot), modes=args.mode, runs=args.runs, budget=args.budget, progress=not args.quiet)
+    rows = [[f"{a.crossings + 1} ({a.crossings} crossings)", str(a.usable), "yes" if a.found else "no", f"{a.duration:.1f}" if a.found else "",
+             f"{a.planning:.0f}", "; ".join(f"{v['success']:.0%} at {v['links']}" for v in a.verdicts)] for a in attempts]
+    print(_table(rows, ["mode", "stable feasible", "plan", "duration [s]", "planning [s]", "ensembles (runs settled, links)"]))
+    for a in attempts:
+        if not a.found:
+            print(f"mode {a.crossings + 1}: {a.reason}")
+    save(attempts, args.output)
+    print(f"written: {args.output}")
+    return 0 if all(a.found for a in attempts) else 1
 
 
 def _holds_of_plan(p: Plan, sim: Simulation) -> list[_Hold]:
@@ -402,9 +419,24 @@ def _plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     pl.add_argument("--hold", type=float, default=5.0, help="seconds held at each goal")
     pl.add_argument("--dynamic", action="store_true", help="reach goals beyond a fold by dynamic legs judged by ensembles of simulations (an atlas of 20 links or more, or one converged per point)")
     pl.add_argument("--runs", type=int, default=20, help="simulations in each ensemble that judges a dynamic leg")
+    pl.add_argument("--budget", type=float, default=40_000.0, help="simulated seconds the search for each dynamic leg may spend")
+    pl.add_argument("--quiet", action="store_true", help="no progress bar")
     pl.add_argument("-o", "--output", required=True, help="plan file (JSON)")
     pl.add_argument("--figures", metavar="DIR")
     pl.set_defaults(run=_plan)
+
+
+def _modes_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The options of ``rotchain modes``."""
+    mo = sub.add_parser("modes", help="plan from rest into every rotation mode an atlas holds, and tabulate what was found")
+    mo.add_argument("--atlas", required=True, help="atlas file from rotchain atlas")
+    mo.add_argument("--robot", choices=ROBOTS, default="paper", help="the robot's limits")
+    mo.add_argument("--mode", type=int, action="append", metavar="CROSSINGS", help="only this mode, by its crossings (repeatable; default: every one the atlas holds)")
+    mo.add_argument("--runs", type=int, default=20, help="simulations in each ensemble that judges a dynamic leg")
+    mo.add_argument("--budget", type=float, default=40_000.0, help="simulated seconds the search for each dynamic leg may spend")
+    mo.add_argument("--quiet", action="store_true", help="no progress bar")
+    mo.add_argument("-o", "--output", default="modes.json", help="the table as JSON")
+    mo.set_defaults(run=_modes)
 
 
 def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -431,6 +463,7 @@ def parser() -> argparse.ArgumentParser:
     _shapes_parser(sub)
     _atlas_parser(sub)
     _plan_parser(sub)
+    _modes_parser(sub)
     _simulate_parser(sub)
     return p
 

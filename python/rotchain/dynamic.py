@@ -9,9 +9,11 @@ configuration that quasi-static legs reach (a *launch*), near the straight chain
 along straight control segments, through at most one intermediate control, to a stable
 configuration of the goal's mode, and holds there. It is judged by an ensemble of rod
 simulations with perturbed start velocities, timing and controls: a run *settles* when it
-spends ``MODE_SHARE`` of the hold in the goal's mode at a median distance of at most
-``NEAR`` times the goal's largest radius from the goal's shape, and the leg is kept when
-``SETTLE_SHARE`` of the runs settle.
+spends ``MODE_SHARE`` of the hold in the goal's mode
+(:func:`rotchain.planar_modes.goal_frames`, which trusts the distance to the goal's shape
+where a crossing near the axis comes and goes) at a median distance of at most ``NEAR``
+times the goal's largest radius from the goal's shape, and the leg is kept when
+``SETTLE_SHARE`` of the runs settle. A run pulled taut before the hold does not settle.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._core import ConvergenceError
 from .configuration import Configuration
 from .manipulator import Manipulator, Trajectory
-from .planar_modes import planar_modes, steady_distance
+from .planar_modes import goal_frames, planar_modes
 from .simulation import Perturbation, simulate_ensemble
 from .stability import LumpedModel
 
@@ -42,6 +44,10 @@ MODE_SHARE = 0.9
 NEAR = 0.3
 #: Share of the ensemble's runs that must settle.
 SETTLE_SHARE = 0.9
+#: How far from the straight chain a launch may be: ``|r| + L - h`` over ``L``. The mode
+#: changes begin near the straight chain; the straightest stable configurations of the
+#: fastest bands can be far from it.
+STRAIGHT = 0.02
 #: How many times slower than the robot's limits a leg may run.
 PACES = (1.0, 1.5)
 #: The perturbations a leg must withstand: start velocities, timing by 10%, the robot's
@@ -128,22 +134,23 @@ def verdict(
     try:
         ens = simulate_ensemble(model, start, trajectory, runs=runs, perturb=PERTURBATION, seed=seed, windows=[window], frames=True, threads=threads)
     except ConvergenceError:
-        # A perturbed run the integrator cannot follow (the chain yanked taut) is no leg
-        # that settles robustly.
+        # A perturbed run the integrator cannot follow is no leg that settles robustly.
         return Verdict(0.0, float("inf"), runs, model.links)
     Lbar, Tbar, c = goal
     target = chain.configuration(Lbar, Tbar, c)
-    radius = float(np.abs(target.rho).max())
     settled, distances = [], []
     for run in ens.runs:
         sim = run.simulation
         assert sim is not None  # frames=True keeps them
         inside = (sim.t >= window[0] * run.timing - 1e-9) & (sim.t <= window[1] * run.timing + 1e-9)
-        modes = planar_modes(sim.positions[inside])
-        share = float(np.mean((modes.crossings == target.crossings) & (modes.lobes == target.lobes)))
-        d, _ = steady_distance(chain, modes, [target])
-        distances.append(float(np.median(d)) / radius)
-        settled.append(share >= MODE_SHARE and distances[-1] <= NEAR)
+        if run.taut is not None or not inside.any():
+            # Pulled taut before the hold: the leg yanks the chain straight.
+            settled.append(False)
+            distances.append(float("inf"))
+            continue
+        frames, d = goal_frames(chain, planar_modes(sim.positions[inside]), target, NEAR)
+        distances.append(float(np.median(d)) / float(np.abs(target.rho).max()))
+        settled.append(float(np.mean(frames)) >= MODE_SHARE and distances[-1] <= NEAR)
     return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
 
 
@@ -165,7 +172,8 @@ def _slack(atlas: Atlas, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
 def launches(atlas: Atlas, reach: NDArray[np.bool_], count: int = 8) -> list[int]:
     """Up to ``count`` stable feasible configurations in ``reach`` nearest the straight
     chain (small ``|r|``, ``h`` near ``L``, with slack for the perturbed controls), one
-    per band of rotation speed, the straightest first."""
+    per band of rotation speed, the straightest first; none farther from the straight
+    chain than ``STRAIGHT`` (``|r| + L - h`` over ``L``)."""
     length = float(atlas.metadata["chain"]["length"])
     idx = np.flatnonzero(_slack(atlas, reach).ravel())
     if idx.size == 0:
@@ -173,19 +181,24 @@ def launches(atlas: Atlas, reach: NDArray[np.bool_], count: int = 8) -> list[int
     straight = (np.abs(atlas.r.ravel()[idx]) + (length - atlas.h.ravel()[idx])) / length
     omega = atlas.omega.ravel()[idx]
     bands = np.digitize(omega, np.linspace(omega.min(), omega.max() + 1e-9, count + 1))
-    best = [idx[bands == b][np.argmin(straight[bands == b])] for b in np.unique(bands)]
-    return sorted(best, key=lambda i: straight[np.flatnonzero(idx == i)[0]])
+    best = [k[np.argmin(straight[k])] for k in (np.flatnonzero(bands == b) for b in np.unique(bands))]
+    return [int(idx[k]) for k in sorted(best, key=lambda k: straight[k]) if straight[k] <= STRAIGHT]
 
 
-def goals(atlas: Atlas, mask: NDArray[np.bool_], count: int = 16) -> list[int]:
-    """Up to ``count`` of the most stable configurations in ``mask`` (with slack for the
-    perturbed controls), one per band of rotation speed."""
+def goals(atlas: Atlas, mask: NDArray[np.bool_], count: tuple[int, int] = (12, 4)) -> list[int]:
+    """The most stable configuration in ``mask`` (with slack for the perturbed controls)
+    in each cell of ``count[0]`` bands of rotation speed by ``count[1]`` bands of ``c``,
+    the most stable first. How robustly a dynamic leg ends in a goal varies across a
+    band far more than the goal's own damping does, so the goals cover the bands in
+    ``c`` too."""
     idx = np.flatnonzero(_slack(atlas, mask).ravel())
     if idx.size == 0:
         return []
-    lam, omega = atlas.lambda_max.ravel()[idx], atlas.omega.ravel()[idx]
-    bands = np.digitize(omega, np.linspace(omega.min(), omega.max() + 1e-9, count + 1))
-    return sorted((idx[bands == b][np.argmin(lam[bands == b])] for b in np.unique(bands)), key=lambda i: atlas.lambda_max.ravel()[i])
+    lam, omega, c = atlas.lambda_max.ravel()[idx], atlas.omega.ravel()[idx], np.broadcast_to(atlas.c, atlas.shape).ravel()[idx]
+    cells = np.digitize(omega, np.linspace(omega.min(), omega.max() + 1e-9, count[0] + 1)) * (count[1] + 2) \
+        + np.digitize(c, np.linspace(c.min(), c.max() + 1e-9, count[1] + 1))
+    best = [k[np.argmin(lam[k])] for k in (np.flatnonzero(cells == b) for b in np.unique(cells))]
+    return [int(idx[k]) for k in sorted(best, key=lambda k: lam[k])]
 
 
 def routes(robot: Manipulator, a: NDArray[np.float64], b: NDArray[np.float64]) -> list[list[NDArray[np.float64]]]:
@@ -216,25 +229,3 @@ def candidates(atlas: Atlas, robot: Manipulator, reach: NDArray[np.bool_], mask:
                 cost = sum(np.linalg.norm((q - p) / scale) for p, q in zip(path[:-1], path[1:]))
                 legs += [((rank, cost * pace), DynamicLeg(point(a), point(g), [tuple(map(float, c)) for c in path], pace)) for pace in PACES]
     return [leg for _, leg in sorted(legs, key=lambda t: t[0])]
-
-
-def find(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], hold: float = 5.0, runs: int = 20,
-         links: Sequence[int] = (20, 40), budget: int = 150, seed: int = 0, threads: int | None = None, cache: dict[Any, Verdict] | None = None,
-         skip: Sequence[Point] = ()) -> tuple[DynamicLeg | None, int]:
-    """The first of the :func:`candidates` (at most ``budget`` of them) that passes its
-    ensemble at ``links[0]`` links and again at ``links[1]``. Returns ``(leg, tried)``,
-    the leg None when none passed. ``cache`` (a dict) keeps verdicts between calls."""
-    cache = {} if cache is None else cache
-    tried = 0
-    for leg in candidates(atlas, robot, reach, mask, skip)[:budget]:
-        for n in links:
-            key = (leg.launch, tuple(leg.controls), leg.pace, n, runs, seed, hold)
-            if key not in cache:
-                cache[key] = judge(model.with_links(n), leg, robot, hold, runs, seed, threads)
-            leg.verdicts.append(cache[key])
-            if not cache[key].passed:
-                break
-        tried += 1
-        if len(leg.verdicts) == len(links) and all(v.passed for v in leg.verdicts):
-            return leg, tried
-    return None, tried

@@ -246,6 +246,8 @@ def run(
         "max_stretch": np.array(max_stretch),
         "dt": dt,
         "steps": steps,
+        # MuJoCo's soft constraints let the links stretch; it never stops for a taut chain.
+        "taut": np.full(3, np.nan),
     }
 
 

@@ -116,17 +116,51 @@ def planar_modes(positions: ArrayLike, threshold: float = THRESHOLD) -> PlanarMo
     flip = np.where(rho[:, -1] < 0, -1.0, 1.0)
     rho, off, angle = rho * flip[:, None], off * flip[:, None], np.where(flip < 0, angle + np.pi, angle)
     amplitude = np.abs(rho).max(axis=1)
-    band = threshold * amplitude
+    crossings, lobes = mode_counts(rho, threshold * amplitude)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.sqrt((off**2).sum(1) / (rho**2 + off**2).sum(1))
     return PlanarModes(
         angle=angle,
         rho=rho,
         z=x[..., 2],
-        crossings=_hysteresis_crossings(rho, band),
-        lobes=_hysteresis_turns(rho, band),
+        crossings=crossings,
+        lobes=lobes,
         out_of_plane=np.nan_to_num(out, nan=0.0),
     )
+
+
+def mode_counts(rho: ArrayLike, band: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Crossings and lobes of the planar shapes ``rho`` (``(frames, nodes)``, m, signed
+    distances from the axis along the chain), ignoring sign changes and turns smaller than
+    ``band`` (m, one per frame or one for all)."""
+    rho = np.atleast_2d(np.asarray(rho, dtype=float))
+    band = np.broadcast_to(np.asarray(band, dtype=float), rho.shape[:1])
+    return _hysteresis_crossings(rho, band), _hysteresis_turns(rho, band)
+
+
+def goal_frames(chain: Chain, modes: PlanarModes, goal: Configuration, near: float, threshold: float = THRESHOLD) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Which frames of ``modes`` are in the configuration ``goal``'s mode, and their
+    distance from its shape (the largest of a node's, in the chain's best plane, m).
+
+    A frame is in the goal's mode when its crossings and lobes are the goal's. Near the
+    axis that count alone misleads: with the top held a few millimetres off the axis, a
+    crossing just below it comes and goes with deviations smaller than that. So a frame within ``near``
+    times the goal's largest radius of its shape is in the goal's mode too when the two
+    agree once both are counted ignoring what lies within that frame's distance of the
+    axis: a shape that far from the goal's cannot resolve a closer crossing either way.
+    """
+    nodes = modes.rho.shape[1]
+    shape = chain.configuration(goal.Lbar, goal.Tbar, goal.c, n_points=nodes)
+    rho = shape.rho * np.sign(shape.r)
+    # The frames' planes put their tops on the positive side; a top that the robot holds
+    # a few millimetres off the axis may sit on either, so the goal is matched either way.
+    distance = np.minimum(*(np.hypot(modes.rho - side * rho, modes.z - shape.z).max(axis=1) for side in (1.0, -1.0)))
+    exact = (modes.crossings == goal.crossings) & (modes.lobes == goal.lobes)
+    band = np.maximum(threshold * np.abs(modes.rho).max(axis=1), distance)
+    counted = mode_counts(modes.rho, band)
+    expected = mode_counts(np.broadcast_to(rho, modes.rho.shape), band)
+    close = distance <= near * float(np.abs(shape.rho).max())
+    return exact | (close & (counted[0] == expected[0]) & (counted[1] == expected[1])), distance
 
 
 def steady_distance(chain: Chain, modes: PlanarModes, candidates: Sequence[Configuration]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:

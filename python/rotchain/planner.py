@@ -221,6 +221,10 @@ def _resolve(atlas: Atlas, chain: Chain, spec: Target, usable: NDArray[np.bool_]
         j, k = candidates[int(np.argmin(amplitude))]
         return [int(np.ravel_multi_index((slowest, j, k), atlas.shape))]
     if isinstance(spec, Mode):
+        if not spec.mask(atlas).any():
+            kind, counts = ("lobes", atlas.lobes) if spec.lobes is not None else ("crossings", atlas.crossings)
+            held = ", ".join(str(int(v)) for v in np.unique(counts))
+            raise ValueError(f"{what}: the atlas holds no configuration of {spec}; the {kind} it holds are {held}")
         score = np.where(usable & spec.mask(atlas), atlas.lambda_max, np.inf).ravel()
         order = np.argsort(score, kind="stable")
         count = max(20, int(GOAL_SHARE * np.isfinite(score).sum()))
@@ -281,16 +285,20 @@ class _Options:
 
 
 class _DynamicSearch(TypedDict):
-    """How :func:`rotchain.dynamic.find` looks for a dynamic leg (see :func:`plan`)."""
+    """How :func:`rotchain.leg_search.search` looks for a dynamic leg (see :func:`plan`)."""
 
     runs: int
     links: tuple[int, ...]
-    budget: int
+    budget: float
+    progress: bool
 
 
-def _dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: int, dynamic_links: Sequence[int]) -> _DynamicSearch:
+def _dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: float, dynamic_links: Sequence[int], progress: bool) -> _DynamicSearch:
     """The checked options of the search for dynamic legs."""
-    runs, budget = _count("runs", runs, 1), _count("budget", budget, 1)
+    runs = _count("runs", runs, 1)
+    budget = float(budget)
+    if not (np.isfinite(budget) and budget > 0):
+        raise ValueError(f"budget = {budget} is outside its allowed range (0, inf) simulated seconds")
     try:
         links = tuple(_count("dynamic_links", n, 2) for n in dynamic_links)
     except TypeError:
@@ -299,13 +307,13 @@ def _dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: int, dynamic
     # wherever it says so; one at fixed links needs 20 of them.
     if dynamic and atlas.links is None and int(atlas.metadata["links"]) < 20:
         raise ValueError(f"dynamic planning needs an atlas of at least 20 links, not {atlas.metadata['links']}: fewer misjudge the stability at small Tbar and c, where the modes change")
-    return {"runs": runs, "links": links, "budget": budget}
+    return {"runs": runs, "links": links, "budget": budget, "progress": bool(progress)}
 
 
 def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipulator, model: LumpedModel | None = None, max_lambda: float = 1.0,
          dc: Sequence[float] = (0.1, 0.5), cost: str = "time", transient: float = 2e-3, nodes: int = 3000, neighbours: int = 30, hold: float = 5.0,
          seed: int = 0, max_rounds: int = 100, threads: int | None = None, dynamic: bool = False, runs: int = 20,
-         dynamic_links: Sequence[int] = (20, 40), budget: int = 150) -> Plan:
+         dynamic_links: Sequence[int] = (20, 40), budget: float = 40_000.0, progress: bool = False) -> Plan:
     """Plans a manipulation from ``start`` to ``goal`` over ``atlas`` for ``robot`` (a
     :class:`~rotchain.Manipulator`).
 
@@ -334,7 +342,9 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     ``dynamic``: then the plan leads the chain quasi-statically to a launch near the
     straight chain and on by a dynamic leg (:mod:`rotchain.dynamic`) that an ensemble of
     ``runs`` rod simulations at ``dynamic_links[0]`` links, and again at
-    ``dynamic_links[1]``, shows settling in the goal; at most ``budget`` legs are tried.
+    ``dynamic_links[1]``, shows settling in the goal, searched in the continuous controls
+    (:mod:`rotchain.leg_search`) within ``budget`` simulated seconds, with a progress bar
+    when ``progress``.
     Dynamic planning needs an atlas of at least 20 links: fewer misjudge the small ``Tbar``
     and ``c`` where the modes change.
     """
@@ -343,7 +353,7 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     # needed; the plan's own model (its trajectory, its record) has the most links.
     per_point = None if model is not None or atlas.links is None else atlas.links.ravel()
     model = LumpedModel.from_metadata(atlas.metadata, atlas.links) if model is None else model
-    search = _dynamic_search(atlas, dynamic, runs, budget, dynamic_links)
+    search = _dynamic_search(atlas, dynamic, runs, budget, dynamic_links, progress)
     described = {k: atlas.metadata[k] for k in ("chain", "air", "links", "stiffness")}
     described.update(links=model.links, stiffness=model.stiffness, equilibrium=model.equilibrium_kind)
     usable = atlas.stable & atlas.feasible(robot)
@@ -578,19 +588,22 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
     import networkx as nx
 
     from . import dynamic as dyn
+    from . import leg_search
 
     g = goals[k]
     mask = usable & g.mask(atlas) if isinstance(g, Mode) else np.isin(np.arange(usable.size), targets).reshape(usable.shape)
-    cache: dict[Any, dyn.Verdict] = {}
+    mode = _mode_of(model.chain, g, atlas, targets)
     skip: list[tuple[float, float, float]] = []
-    tried = 0
-    # A launch that quasi-static legs cannot reach after all is left out, and the next
-    # dynamic leg tried.
+    spent, legs = 0.0, 0
+    # A launch that quasi-static legs cannot reach after all is left out, and the search
+    # goes on with what is left of the budget.
     for _ in range(LAUNCH_ATTEMPTS):
-        leg, n = dyn.find(atlas, model, robot, reach, mask, hold=options.hold, seed=options.seed, threads=options.threads, cache=cache, skip=skip, **search)
-        tried += n
+        leg, account = leg_search.search(atlas, model, robot, reach, mask, mode, hold=options.hold, seed=options.seed, threads=options.threads, skip=skip,
+                                         runs=search["runs"], links=search["links"], budget=search["budget"] - spent, progress=search["progress"])
+        spent, legs = spent + account.spent, legs + account.legs
         if leg is None:
-            why = f"goal {k + 1} is cut off from the start by folds, and none of the {tried} dynamic legs tried settled there in {dyn.SETTLE_SHARE:.0%} of an ensemble's runs"
+            why = (f"goal {k + 1} is cut off from the start by folds, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) "
+                   f"settled there in {dyn.SETTLE_SHARE:.0%} of an ensemble's runs")
             return Plan([], [], [], None, nx.DiGraph(), why, described)
         before = plan(atlas, start, goals[:k] + [leg.launch], robot, model=model, **options.arguments())
         if before.found:
@@ -602,10 +615,19 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
     if k + 1 == len(goals):
         return joined
     after = plan(atlas, leg.goal, goals[k + 1:], robot, model=model, dynamic=True, runs=search["runs"], dynamic_links=search["links"], budget=search["budget"],
-                 **options.arguments())
+                 progress=search["progress"], **options.arguments())
     if not after.found:
         return Plan([], [], [], None, after.graph, f"after the dynamic leg into goal {k + 1}, on from it: {after.reason}", described)
     return _append(joined, after)
+
+
+def _mode_of(chain: Chain, goal: Target, atlas: Atlas, targets: list[int]) -> tuple[str, int]:
+    """The mode a dynamic leg to ``goal`` must end in: a Mode's own, or the lobes of a
+    configuration goal."""
+    if isinstance(goal, Mode):
+        return ("lobes", int(goal.lobes)) if goal.lobes is not None else ("crossings", int(cast(int, goal.crossings)))
+    q = chain.configuration(*atlas.point(np.unravel_index(targets[0], atlas.shape)))
+    return ("lobes", q.lobes)
 
 
 def _join(before: Plan, leg: DynamicLeg, robot: Manipulator, hold: float) -> Plan:

@@ -3,6 +3,7 @@ perturbed runs judged window by window."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -66,6 +67,9 @@ class Simulation:
         Integration step (s): the fixed one of springs and MuJoCo, the mean one of rods.
     link_model, engine : str
         What ran it.
+    taut : Taut or None
+        Where a run of rods stopped early because the chain was pulled taut (its frames
+        end there); None for a run that reached its end.
     """
 
     t: NDArray[np.float64]
@@ -80,6 +84,38 @@ class Simulation:
     dt: float
     link_model: str
     engine: str
+    taut: Taut | None = None
+
+
+@dataclass(frozen=True)
+class Taut:
+    """Where a run of rigid rods stopped: the chain was pulled so nearly straight that its
+    tension would stretch the real chain (axial stiffness ``k l0``) by more than its slack,
+    which rigid links cannot represent (the model page, section 3).
+
+    Attributes
+    ----------
+    t : float
+        When (s).
+    elongation : float
+        The real chain's elastic elongation under the rods' tensions (m).
+    slack : float
+        The slack ``L - |x_N|`` the robot left then (m).
+    """
+
+    t: float
+    elongation: float
+    slack: float
+
+    @classmethod
+    def of(cls, record: Mapping[str, Any]) -> Taut | None:
+        """The stop an engine's run record reports, if any."""
+        t, elongation, slack = (float(v) for v in record["taut"])
+        return None if np.isnan(t) else cls(t, elongation, slack)
+
+    def __str__(self) -> str:
+        return (f"the chain was pulled taut at t = {self.t:.4g} s: its tension would stretch it by {self.elongation * 1e6:.3g} um, "
+                f"more than the {self.slack * 1e6:.3g} um of slack the robot left, so the rigid links stopped there")
 
 
 @dataclass(frozen=True)
@@ -149,12 +185,14 @@ class Window:
 
 @dataclass(frozen=True, eq=False)
 class EnsembleRun:
-    """One run of an ensemble: its timing factor, its windows and, when asked for, its
-    frames (the samples inside the windows)."""
+    """One run of an ensemble: its timing factor, its windows, where it stopped if the
+    chain was pulled taut, and, when asked for, its frames (the samples inside the
+    windows)."""
 
     timing: float
     windows: list[Window]
     simulation: Simulation | None
+    taut: Taut | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,6 +258,7 @@ def _simulation(model: LumpedModel, out: RunRecord, trajectory: Mapping[str, Any
         dt=float(out["dt"]),
         link_model=link_model,
         engine=engine,
+        taut=Taut.of(out),
     )
 
 
@@ -274,7 +313,9 @@ def simulate(
     ``"springs"`` uses the lumped model's point masses on stiff springs (velocity Verlet at
     the fixed step ``dt``, by default a quarter of its stability limit). ``engine="mujoco"``
     runs the rods in MuJoCo instead (:mod:`rotchain.mujoco_engine`, the ``mujoco`` extra).
-    With a ``robot``, a trajectory that leaves its feasible controls is refused.
+    With a ``robot``, a trajectory that leaves its feasible controls is refused. Rods
+    pulled taut stop there, with a ``RuntimeWarning`` and the stop in
+    :attr:`Simulation.taut`.
 
     >>> import rotchain
     >>> chain = rotchain.Chain()
@@ -289,20 +330,26 @@ def simulate(
     _check_robot(robot, trajectory)
     drive = drive_columns(trajectory)
     duration = float(drive[0][-1]) if duration is None else _positive("duration", duration)
-    output_dt = _positive("output_dt", output_dt)
+    x0, v0 = start_state(model, start, trajectory, link_model)
+    out = _run(model, x0, v0, drive, duration, _positive("output_dt", output_dt), link_model, engine, dt, rtol, atol)
+    sim = _simulation(model, out, trajectory, link_model, engine)
+    if sim.taut is not None:
+        warnings.warn(str(sim.taut), RuntimeWarning, stacklevel=2)
+    return sim
+
+
+def _run(model: LumpedModel, x0: NDArray[np.float64], v0: NDArray[np.float64], drive: list[NDArray[np.float64]], duration: float, output_dt: float,
+         link_model: str, engine: str, dt: float | None, rtol: float, atol: float) -> RunRecord:
+    """One run of ``engine`` from the start state along the drive's columns."""
     if engine == "mujoco":
         if link_model != "rods":
             raise ValueError("engine = 'mujoco' simulates rods; link_model must be 'rods'")
         from .mujoco_engine import run
 
-        x0, v0 = start_state(model, start, trajectory, "rods")
-        out = run(model, x0, v0, drive, duration, output_dt, timestep=dt)
-    else:
-        if dt is not None and link_model == "rods":
-            raise ValueError("dt sets the step of springs and of MuJoCo; rods choose theirs by the error control (rtol, atol)")
-        x0, v0 = start_state(model, start, trajectory, link_model)
-        out = model._core.simulate(x0, v0, drive, duration, output_dt, link_model, dt, float(rtol), float(atol))
-    return _simulation(model, out, trajectory, link_model, engine)
+        return run(model, x0, v0, drive, duration, output_dt, timestep=dt)
+    if dt is not None and link_model == "rods":
+        raise ValueError("dt sets the step of springs and of MuJoCo; rods choose theirs by the error control (rtol, atol)")
+    return model._core.simulate(x0, v0, drive, duration, output_dt, link_model, dt, float(rtol), float(atol))
 
 
 def _window_candidates(chain: Chain, window: tuple[float, float], trajectory: Mapping[str, Any]) -> list[Configuration]:
@@ -412,5 +459,5 @@ def _ensemble(model: LumpedModel, raw: list[EnsembleRecord], trajectory: Mapping
     for member in raw:
         sim = _simulation(model, member, trajectory, link_model, "rotchain", plan=frames)
         summary = [_window_summary(model.chain, sim, w, c, member["timing"], threshold) for w, c in zip(windows, candidates)]
-        out.append(EnsembleRun(member["timing"], summary, sim if frames else None))
+        out.append(EnsembleRun(member["timing"], summary, sim if frames else None, sim.taut))
     return Ensemble(out, perturb, seed)

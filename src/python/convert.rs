@@ -121,5 +121,8 @@ pub fn run_dict<'py>(py: Python<'py>, run: Run, links: usize) -> PyResult<Bound<
     d.set_item("max_stretch", run.max_stretch.into_pyarray(py))?;
     d.set_item("dt", run.dt)?;
     d.set_item("steps", run.steps)?;
+    // NaN for a run that reached its end.
+    let taut = run.taut.map_or([f64::NAN; 3], |t| [t.t, t.elongation, t.slack]);
+    d.set_item("taut", taut.to_vec().into_pyarray(py))?;
     Ok(d)
 }

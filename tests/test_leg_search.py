@@ -1,0 +1,74 @@
+"""The search for dynamic legs in the continuous controls."""
+
+import numpy as np
+import pytest
+
+import rotchain
+from rotchain import dynamic, leg_search
+from rotchain.folds import regions
+
+
+@pytest.fixture(scope="module")
+def setting(paper_atlas):
+    """The paper's robot on the half-resolution paper atlas: rest's region between folds,
+    and the S-shapes (two lobes) beyond it."""
+    robot = rotchain.Manipulator.paper()
+    usable = paper_atlas.stable & paper_atlas.feasible(robot)
+    region = regions(paper_atlas)
+    start = np.unravel_index(np.flatnonzero(usable.ravel())[0], paper_atlas.shape)
+    reach = usable & (region == region[start])
+    mask = usable & (paper_atlas.lobes == 2)
+    return paper_atlas, robot, reach, mask
+
+
+def test_a_drawn_leg_keeps_its_launch_and_ends_at_its_goals_controls(setting):
+    atlas, robot, reach, mask = setting
+    parent = dynamic.candidates(atlas, robot, reach, mask)[0]
+    rng = np.random.default_rng(1)
+    chain = rotchain.Chain()
+    drawn = [leg_search.child(atlas, parent, chain, ("lobes", 2), 1.0, rng) for _ in range(6)]
+    assert sum(leg is not None for leg in drawn) >= 3
+    for leg in (leg for leg in drawn if leg is not None):
+        q = chain.configuration(*leg.goal)
+        assert leg.launch == parent.launch and leg.controls[0] == parent.controls[0] and len(leg.controls) == len(parent.controls)
+        # The goal is a configuration of the mode at the drawn controls, inside the cube.
+        assert q.lobes == 2 and leg.controls[-1] == pytest.approx((np.sign(parent.controls[0][0]) * abs(q.r), q.omega, q.h))
+        assert atlas.Lbar[0] <= leg.goal[0] <= atlas.Lbar[-1] and atlas.c[0] <= leg.goal[2] <= atlas.c[-1]
+        assert 1.0 <= leg.pace <= leg_search.SLOWEST and leg.goal != parent.goal
+    # Controls that admit no configuration of the mode give no leg.
+    assert leg_search.child(atlas, parent, chain, ("lobes", 9), 1.0, rng) is None
+
+
+def test_only_stable_goals_of_the_mode_are_admitted(setting, chain):
+    atlas, robot, reach, mask = setting
+    model = rotchain.LumpedModel(chain, links=20)
+    leg = dynamic.candidates(atlas, robot, reach, mask)[0]
+    q = chain.configuration(*leg.goal)
+    assert q.lobes == 2
+    assert leg_search.admissible(model, robot, ("lobes", 2), leg) == (model.lambda_max(*leg.goal) <= 1e-6)
+    assert not leg_search.admissible(model, robot, ("lobes", 3), leg)
+    # A goal whose controls leave the robot's limits is no leg either.
+    assert not leg_search.admissible(model, rotchain.Manipulator(omega_max=5.0), ("lobes", 2), leg)
+
+
+def test_the_search_spends_its_budget_in_simulated_seconds(setting, chain):
+    atlas, robot, reach, mask = setting
+    model = rotchain.LumpedModel(chain, links=20, mass="rods")
+    leg, account = leg_search.search(atlas, model, robot, reach, mask, ("lobes", 2), runs=4, links=(10, 20), budget=150.0)
+    # Each screen charges its runs' simulated time; the search stops once the budget is spent.
+    assert account.legs >= 1 and account.spent >= 150.0
+    assert account.spent < 150.0 + 2 * leg_search.SCREEN_RUNS * 40.0
+    assert 0.0 <= account.best <= 1.0
+    if leg is not None:
+        assert all(v.passed for v in leg.verdicts) and [v.links for v in leg.verdicts] == [10, 20]
+
+
+def test_envelope_goals_lie_just_inside_the_robots_limits(setting, chain):
+    atlas, robot, reach, mask = setting
+    model = rotchain.LumpedModel(chain, links=20)
+    goals = leg_search.envelope_goals(atlas, model, robot, mask, ("lobes", 2))
+    assert len(goals) >= 5
+    for g in goals:
+        q = chain.configuration(*g)
+        assert q.lobes == 2 and model.lambda_max(*g) <= 1e-6
+        assert robot.feasible(abs(q.r), q.omega, q.h)[()] and not robot.feasible(1.03 * abs(q.r), q.omega, q.h)[()]
