@@ -73,3 +73,22 @@ def test_a_joined_leg_keeps_the_pace_it_was_judged_at(chain):
         joined = _join(before, leg, robot, 5.0)
         alone = dynamic.leg_trajectory(robot, controls, 5.0, pace)
         assert joined.trajectory["t"][-1] == pytest.approx(1.0 + alone["t"][-1]) and joined.dynamic[0]["pace"] == pace
+
+
+def test_where_quasi_static_legs_fail_short_of_a_goal_a_dynamic_leg_is_sought(chain):
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=20), np.linspace(1, 40, 12), np.linspace(0.42, 21, 12), np.linspace(0.01, 0.999, 12), progress=False)
+    robot = rotchain.Manipulator.paper()
+    # One round of checks cannot find a whole path, so the quasi-static search fails in the
+    # start's own region, and the dynamic search takes over with its budget.
+    p = plan(atlas, "rest", Mode(lobes=1), robot, max_rounds=1, dynamic=True, runs=2, budget=30.0)
+    assert not p.found
+    assert "goal 1 is out of quasi-static reach (no path passed the continuation checks within 1 rounds" in p.reason
+    assert "dynamic legs tried" in p.reason
+    assert plan(atlas, "rest", Mode(lobes=1), robot, max_rounds=1).reason.startswith("no path passed")
+
+
+def test_an_atlas_without_launches_near_the_straight_chain_says_so(chain):
+    # Bottom slopes from 0.5 up: no configuration of the cube is nearly straight.
+    atlas = rotchain.sweep(rotchain.LumpedModel(chain, links=20), np.linspace(1, 40, 8), np.linspace(0.42, 21, 8), np.linspace(0.5, 0.999, 8), progress=False)
+    p = plan(atlas, "rest", [Mode(lobes=1), Mode(lobes=2)], rotchain.Manipulator.paper(), dynamic=True, runs=2, budget=30.0)
+    assert not p.found and "the start's region holds no launch for a dynamic leg: no stable feasible configuration within 2% of the straight chain" in p.reason

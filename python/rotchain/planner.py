@@ -261,10 +261,13 @@ class _Options:
     seed: int
     max_rounds: int
     threads: int | None
+    #: The caller's own model, None when the plan's is the atlas's: the plans within a
+    #: plan then check their legs with the links each point needed, as the plan does.
+    model: LumpedModel | None
 
     @classmethod
     def checked(cls, max_lambda: float, dc: Sequence[float], cost: str, transient: float, nodes: int, neighbours: int, hold: float, seed: int,
-                max_rounds: int, threads: int | None) -> _Options:
+                max_rounds: int, threads: int | None, model: LumpedModel | None) -> _Options:
         if cost not in ("time", "length"):
             raise ValueError(f"cost = {cost!r} is not one of 'time', 'length'")
         lo, hi = (float(x) for x in dc)
@@ -277,11 +280,11 @@ class _Options:
         nodes, neighbours, max_rounds = _count("nodes", nodes, 2), _count("neighbours", neighbours, 1), _count("max_rounds", max_rounds, 1)
         if not (np.isfinite(hold) and hold >= 0):
             raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
-        return cls(max_lambda, (lo, hi), cost, transient, nodes, neighbours, hold, seed, max_rounds, threads)
+        return cls(max_lambda, (lo, hi), cost, transient, nodes, neighbours, hold, seed, max_rounds, threads, model)
 
     def arguments(self) -> dict[str, Any]:
         """The options as :func:`plan`'s keyword arguments."""
-        return dataclasses.asdict(self)
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
 class _DynamicSearch(TypedDict):
@@ -348,7 +351,7 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     Dynamic planning needs an atlas of at least 20 links: fewer misjudge the small ``Tbar``
     and ``c`` where the modes change.
     """
-    options = _Options.checked(max_lambda, dc, cost, transient, nodes, neighbours, hold, seed, max_rounds, threads)
+    options = _Options.checked(max_lambda, dc, cost, transient, nodes, neighbours, hold, seed, max_rounds, threads, model)
     # Over an atlas converged per point, each leg is checked with the links its two ends
     # needed; the plan's own model (its trajectory, its record) has the most links.
     per_point = None if model is not None or atlas.links is None else atlas.links.ravel()
@@ -368,7 +371,14 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
         return goal_nodes
     lazy = _LazySearch(_graph(atlas, robot, reach, start_nodes, goal_nodes, options), start_nodes, goal_nodes, options.max_lambda)
     why = lazy.run(model, per_point, options)
-    return lazy.plan(model, robot, options.hold, described) if why is None else Plan([], [], [], None, lazy.built.graph, why, described)
+    if why is None:
+        return lazy.plan(model, robot, options.hold, described)
+    if not dynamic:
+        return Plan([], [], [], None, lazy.built.graph, why, described)
+    # Where quasi-static legs fail short of a goal, a dynamic leg may still reach it.
+    k = lazy.first_unreached()
+    return _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, _resolve(atlas, model.chain, goals[k], usable, f"goal {k + 1}"),
+                             options, search, described, f"is out of quasi-static reach ({why})")
 
 
 def _goal_nodes(atlas: Atlas, start: Target, goals: list[Target], robot: Manipulator, model: LumpedModel, usable: NDArray[np.bool_], reach: NDArray[np.bool_],
@@ -384,7 +394,8 @@ def _goal_nodes(atlas: Atlas, start: Target, goals: list[Target], robot: Manipul
         targets = _resolve(atlas, model.chain, g, usable, what)
         reachable = (reach & g.mask(atlas)).any() if isinstance(g, Mode) else reach.ravel()[targets[0]]
         if not reachable and search is not None:
-            return _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, targets, options, search, described)
+            return _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, targets, options, search, described,
+                                     "is cut off from the start by folds")
         if not reachable:
             return Plan([], [], [], None, nx.DiGraph(), f"{what} is cut off from the start by folds: every stable feasible configuration of it lies in another region of the cube between folds (rotchain.folds.regions), and no quasi-static leg crosses a fold, whatever lambda_max it allows", described)
         goal_nodes.append(_resolve(atlas, model.chain, g, reach, what) if isinstance(g, Mode) else targets)
@@ -488,6 +499,14 @@ class _LazySearch:
         leg = next(k for k, targets in enumerate(self.goal_nodes) if not any((g, k) in reached for g in targets))
         return f"goal {leg + 1} is cut off from the start {why}"
 
+    def first_unreached(self) -> int:
+        """The first goal that no chain of legs checked and found valid reaches."""
+        import networkx as nx
+
+        valid = self.search.edge_subgraph((u, v) for u, v, d in self.search.edges(data=True) if d.get("valid") or u == self.source or u[1] != v[1])
+        reached = nx.descendants(valid, self.source) if self.source in valid else set()
+        return next((k for k, targets in enumerate(self.goal_nodes) if not any((g, k) in reached for g in targets)), self.legs - 1)
+
     def _counts(self) -> str:
         return ", ".join(f"{n} {why}" for why, n in self.failures.most_common())
 
@@ -582,9 +601,11 @@ class _LazySearch:
 
 
 def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, robot: Manipulator, model: LumpedModel, usable: NDArray[np.bool_],
-                      reach: NDArray[np.bool_], targets: list[int], options: _Options, search: _DynamicSearch, described: dict[str, Any]) -> Plan:
-    """The plan through goal ``k``, cut off by folds, by way of a dynamic leg: quasi-static
-    legs through the goals before it to the leg's launch, the leg, and on from its goal."""
+                      reach: NDArray[np.bool_], targets: list[int], options: _Options, search: _DynamicSearch, described: dict[str, Any],
+                      cut: str) -> Plan:
+    """The plan through goal ``k``, which quasi-static legs do not reach (``cut`` says
+    why), by way of a dynamic leg: quasi-static legs through the goals before it to the
+    leg's launch, the leg, and on from its goal."""
     import networkx as nx
 
     from . import dynamic as dyn
@@ -593,6 +614,11 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
     g = goals[k]
     mask = usable & g.mask(atlas) if isinstance(g, Mode) else np.isin(np.arange(usable.size), targets).reshape(usable.shape)
     mode = _mode_of(model.chain, g, atlas, targets)
+    if not dyn.launches(atlas, reach):
+        why = (f"goal {k + 1} {cut}, and the start's region holds no launch for a dynamic leg: no stable feasible configuration within "
+               f"{dyn.STRAIGHT:.0%} of the straight chain (|r| + L - h <= {dyn.STRAIGHT} L, {2e3 * dyn.PERTURBATION.controls:.0f} mm short of full length); "
+               "dynamic planning needs an atlas that reaches the small Tbar and c where the chain turns nearly straight")
+        return Plan([], [], [], None, nx.DiGraph(), why, described)
     skip: list[tuple[float, float, float]] = []
     spent, legs = 0.0, 0
     # A launch that quasi-static legs cannot reach after all is left out, and the search
@@ -602,10 +628,10 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
                                          runs=search["runs"], links=search["links"], budget=search["budget"] - spent, progress=search["progress"])
         spent, legs = spent + account.spent, legs + account.legs
         if leg is None:
-            why = (f"goal {k + 1} is cut off from the start by folds, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) "
+            why = (f"goal {k + 1} {cut}, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) "
                    f"settled there in {dyn.SETTLE_SHARE:.0%} of an ensemble's runs")
             return Plan([], [], [], None, nx.DiGraph(), why, described)
-        before = plan(atlas, start, goals[:k] + [leg.launch], robot, model=model, **options.arguments())
+        before = plan(atlas, start, goals[:k] + [leg.launch], robot, **options.arguments())
         if before.found:
             break
         skip.append(leg.launch)
@@ -614,7 +640,7 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
     joined = _join(before, leg, robot, options.hold)
     if k + 1 == len(goals):
         return joined
-    after = plan(atlas, leg.goal, goals[k + 1:], robot, model=model, dynamic=True, runs=search["runs"], dynamic_links=search["links"], budget=search["budget"],
+    after = plan(atlas, leg.goal, goals[k + 1:], robot, dynamic=True, runs=search["runs"], dynamic_links=search["links"], budget=search["budget"],
                  progress=search["progress"], **options.arguments())
     if not after.found:
         return Plan([], [], [], None, after.graph, f"after the dynamic leg into goal {k + 1}, on from it: {after.reason}", described)
