@@ -96,7 +96,7 @@ def test_the_eigensolver_from_the_command_line(tmp_path, capsys):
     assert "--eigensolver: invalid choice: 'qr'" in capsys.readouterr().err
 
 
-def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):
+def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys, monkeypatch):
     import numpy as np
 
     paper_atlas.save(tmp_path / "atlas.h5")
@@ -106,7 +106,9 @@ def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys):
     text = capsys.readouterr().out
     assert code == 0, text
     assert "waypoint" in text and "duration" in text and "candidate legs checked" in text and plan_file.exists()
-    assert main(["simulate", str(plan_file), "--output-dt", "0.1", "-o", str(tmp_path / "run.npz"), "--figures", str(figs)]) == 0
+    # The run goes to run.npz unless -o says otherwise.
+    monkeypatch.chdir(tmp_path)
+    assert main(["simulate", str(plan_file), "--output-dt", "0.1", "--figures", str(figs)]) == 0
     text = capsys.readouterr().out
     assert "simulated" in text and "(rods, rotchain" in text and "planned crossings 0, lobes 1; simulated 0 crossings 1 lobes 100%; median distance" in text
     run = np.load(tmp_path / "run.npz")

@@ -450,7 +450,7 @@ def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     si.add_argument("--mjcf", metavar="FILE", help="also write the chain and its trajectory as MJCF, for MuJoCo")
     si.add_argument("--runs", type=int, default=1, help="with more than 1: also judge the final hold by an ensemble of this many perturbed rod runs")
     si.add_argument("--output-dt", type=float, default=0.02, help="seconds between saved frames")
-    si.add_argument("-o", "--output", required=True, help="run file (.npz)")
+    si.add_argument("-o", "--output", default="run.npz", help="run file (.npz; default run.npz)")
     si.add_argument("--figures", metavar="DIR")
     si.set_defaults(run=_simulate)
 

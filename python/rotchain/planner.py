@@ -369,13 +369,21 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     goal_nodes = _goal_nodes(atlas, start, goals, robot, model, usable, reach, options, search if dynamic else None, described)
     if isinstance(goal_nodes, Plan):
         return goal_nodes
+    return _through_goals(atlas, start, goals, robot, model, usable, reach, start_nodes, goal_nodes, per_point, options, search if dynamic else None, described)
+
+
+def _through_goals(atlas: Atlas, start: Target, goals: list[Target], robot: Manipulator, model: LumpedModel, usable: NDArray[np.bool_],
+                   reach: NDArray[np.bool_], start_nodes: list[int], goal_nodes: list[list[int]], per_point: NDArray[np.int64] | None, options: _Options,
+                   search: _DynamicSearch | None, described: dict[str, Any]) -> Plan:
+    """The quasi-static plan through the goals' candidates (``goal_nodes``); where it
+    fails short of a goal and ``search`` says how to find one, the plan through that goal
+    by way of a dynamic leg."""
     lazy = _LazySearch(_graph(atlas, robot, reach, start_nodes, goal_nodes, options), start_nodes, goal_nodes, options.max_lambda)
     why = lazy.run(model, per_point, options)
     if why is None:
         return lazy.plan(model, robot, options.hold, described)
-    if not dynamic:
+    if search is None:
         return Plan([], [], [], None, lazy.built.graph, why, described)
-    # Where quasi-static legs fail short of a goal, a dynamic leg may still reach it.
     k = lazy.first_unreached()
     return _with_dynamic_leg(atlas, start, goals, k, robot, model, usable, reach, _resolve(atlas, model.chain, goals[k], usable, f"goal {k + 1}"),
                              options, search, described, f"is out of quasi-static reach ({why})")

@@ -132,7 +132,7 @@ def _write_hdf5(atlas: Grid, tmp: str, meta: Mapping[str, Any]) -> None:
 def _write_npz(atlas: Grid, tmp: str, meta: Mapping[str, Any]) -> None:
     arrays = {axis: getattr(atlas, axis) for axis in AXES} | atlas.data
     with open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays, __metadata__=np.array(json.dumps(meta)))
+        np.savez_compressed(fh, **arrays, __metadata__=np.array(json.dumps(meta)))  # type: ignore[arg-type]  # numpy's stubs read any keyword as allow_pickle
 
 
 def _check(meta: Mapping[str, Any], path: str | os.PathLike[str], names: Iterable[str]) -> dict[str, Any]:

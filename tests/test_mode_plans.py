@@ -1,0 +1,40 @@
+"""The plans into the higher modes that the README's commands make on the default atlas,
+each replayed once in MuJoCo at 40 links (slow: minutes each; ``python -m pytest -m
+slow``)."""
+
+import numpy as np
+import pytest
+
+import rotchain
+from rotchain.cli import main
+from rotchain.dynamic import MODE_SHARE, NEAR
+from rotchain.planar_modes import goal_frames, planar_modes
+
+
+@pytest.fixture(scope="module")
+def default_atlas(tmp_path_factory):
+    path = tmp_path_factory.mktemp("atlas") / "atlas.h5"
+    assert main(["atlas", "-o", str(path), "--quiet"]) == 0
+    return path
+
+
+def ends_in_its_goal(chain, p, sim):
+    """Whether ``sim`` spends the plan's final hold in its goal's mode near its shape, as a
+    dynamic leg's ensembles judge it."""
+    goal = chain.configuration(*p.waypoints[-1])
+    hold = sim.t >= p.trajectory["t"][-1] - 5.0
+    frames, d = goal_frames(chain, planar_modes(sim.positions[hold]), goal, NEAR)
+    return frames.mean() >= MODE_SHARE and np.median(d) <= NEAR * np.abs(goal.rho).max()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("goals", [["lobes=1", "lobes=2"], ["crossings=2"]])
+def test_a_plan_into_a_higher_mode_ends_there_in_mujoco(default_atlas, tmp_path, goals):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "plan.json"
+    args = ["plan", "--atlas", str(default_atlas), "--start", "rest", "--robot", "paper", "--dynamic", "--quiet", "-o", str(out)]
+    assert main(args + [a for g in goals for a in ("--goal", g)]) == 0
+    p = rotchain.Plan.load(out)
+    model = rotchain.LumpedModel.from_metadata(p.model).with_links(40)
+    sim = rotchain.simulate(model, p.waypoints[0], p.trajectory, output_dt=0.05, engine="mujoco")
+    assert ends_in_its_goal(model.chain, p, sim)
