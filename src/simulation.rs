@@ -38,7 +38,8 @@ pub struct Run {
 /// slack. A chain pulled within microns of its full length carries a tension that would
 /// stretch the real one by more than that slack; the rigid chain can then only move on a
 /// vanishing set of shapes, ever faster, and its steps shrink without bound (the project's
-/// model page, section 3). A run of rods stops there and says so.
+/// model page, section 3). A run of rods stops there, once the tension has stayed that
+/// high for [`TAUT_FOR`], and says so.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Taut {
     /// When, s.
@@ -48,6 +49,12 @@ pub struct Taut {
     /// The slack `L - |x_N|` of the drive then, m.
     pub slack: f64,
 }
+
+/// How long a run's tensions must keep the chain taut before the run stops, s. A kick
+/// (perturbed start velocities, a sudden control) spikes the tension of a nearly
+/// straight chain for a fraction of a millisecond without pulling it taut; a chain
+/// pulled taut stays so, and the steps this costs are bounded.
+pub const TAUT_FOR: f64 = 0.05;
 
 impl Taut {
     /// The stop at time `t`, if the link tensions `tension` (N) of `model`'s chain would
@@ -348,7 +355,7 @@ fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &D
         rec.record(t, top.theta, &xs, chain.energy(&xs, &vs), chain.length_error(&xs))
     };
     let control = Control { rtol: settings.rtol, atol: settings.atol, max_step: 0.05, max_steps: 100_000_000 };
-    let mut taut = None;
+    let (mut taut, mut since) = (None, None);
     let steps = integrate(derivative, project, 0.0, &mut y, duration, &control, |step| {
         if rec.next == 0 {
             sample(&mut rec, 0.0, step.y0)?;
@@ -360,7 +367,9 @@ fn rods(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &D
         // The integrator evaluated the derivative at the step's end last, so the work
         // holds the tensions there.
         let (work, x, ..) = &*cell.borrow();
-        taut = Taut::at(model, &work.tension, &x[n], step.t1);
+        let now = Taut::at(model, &work.tension, &x[n], step.t1);
+        since = now.map(|_| since.unwrap_or(step.t1));
+        taut = now.filter(|_| since.is_some_and(|t0| step.t1 - t0 >= TAUT_FOR));
         Ok(if taut.is_some() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) })
     })?;
     Ok(Run { dt: duration / steps.max(1) as f64, steps, taut, ..rec.run })
@@ -475,6 +484,22 @@ mod tests {
         assert!((run.t.last().unwrap() - taut.t).abs() <= 0.01 + 1e-9, "the frames end at the stop");
         // Until then the steps follow the motion.
         assert!(run.steps < 50_000, "{} steps", run.steps);
+    }
+
+    #[test]
+    fn a_kick_to_a_nearly_straight_chain_does_not_stop_it() {
+        // The slowest rotation near the straight chain, microns short of full length, its
+        // nodes kicked by 1 mm/s: the tension spikes for a moment, and the run goes on.
+        let m = model(20, Some(Air::default()));
+        let (x, mut v, drive, _) = rotating(&m, &m.chain.point(1.0, 0.42, 0.01).unwrap(), 1.0, LinkModel::Rods);
+        assert!(m.chain.length - x[20].norm() < 1e-5);
+        for (i, vi) in v.iter_mut().enumerate().take(20).skip(1) {
+            let s = if i % 2 == 0 { 1e-3 } else { -1e-3 };
+            *vi += Vector3::new(s, -s, s);
+        }
+        let run = simulate(&m, &x, &v, &drive, 1.0, &Settings::rods(0.01)).unwrap();
+        assert_eq!(run.taut, None);
+        assert!(*run.t.last().unwrap() > 1.0 - 1e-9);
     }
 
     #[test]

@@ -628,16 +628,16 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
                "dynamic planning needs an atlas that reaches the small Tbar and c where the chain turns nearly straight")
         return Plan([], [], [], None, nx.DiGraph(), why, described)
     skip: list[tuple[float, float, float]] = []
-    spent, legs = 0.0, 0
+    spent, legs, best = 0.0, 0, 0.0
     # A launch that quasi-static legs cannot reach after all is left out, and the search
     # goes on with what is left of the budget.
     for _ in range(LAUNCH_ATTEMPTS):
         leg, account = leg_search.search(atlas, model, robot, reach, mask, mode, hold=options.hold, seed=options.seed, threads=options.threads, skip=skip,
                                          runs=search["runs"], links=search["links"], budget=search["budget"] - spent, progress=search["progress"])
-        spent, legs = spent + account.spent, legs + account.legs
+        spent, legs, best = spent + account.spent, legs + account.legs, max(best, account.best)
         if leg is None:
             why = (f"goal {k + 1} {cut}, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) "
-                   f"settled there in {dyn.SETTLE_SHARE:.0%} of an ensemble's runs")
+                   f"settled there in {dyn.SETTLE_SHARE:.0%} of an ensemble's runs; the best spent {best:.0%} of its hold in the goal's mode near its shape")
             return Plan([], [], [], None, nx.DiGraph(), why, described)
         before = plan(atlas, start, goals[:k] + [leg.launch], robot, **options.arguments())
         if before.found:
