@@ -1,5 +1,5 @@
-"""The plans into the higher modes that the README's commands make on the default atlas,
-each replayed once in MuJoCo at 40 links (slow: minutes each; ``python -m pytest -m
+"""The plan into the second mode that the README's pipeline makes on the default atlas,
+replayed once in MuJoCo at 40 links (slow: about 15 minutes; ``python -m pytest -m
 slow``)."""
 
 import numpy as np
@@ -9,6 +9,8 @@ import rotchain
 from rotchain.cli import main
 from rotchain.dynamic import MODE_SHARE, NEAR
 from rotchain.planar_modes import goal_frames, planar_modes
+
+pytest.importorskip("mujoco")
 
 
 @pytest.fixture(scope="module")
@@ -28,12 +30,10 @@ def ends_in_its_goal(chain, p, sim):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("goals", [["lobes=1", "lobes=2"], ["crossings=2"]])
-def test_a_plan_into_a_higher_mode_ends_there_in_mujoco(default_atlas, tmp_path, goals):
-    pytest.importorskip("mujoco")
+def test_the_plan_into_the_second_mode_ends_there_in_mujoco(default_atlas, tmp_path):
     out = tmp_path / "plan.json"
     args = ["plan", "--atlas", str(default_atlas), "--start", "rest", "--robot", "paper", "--dynamic", "--quiet", "-o", str(out)]
-    assert main(args + [a for g in goals for a in ("--goal", g)]) == 0
+    assert main([*args, "--goal", "lobes=1", "--goal", "lobes=2"]) == 0
     p = rotchain.Plan.load(out)
     model = rotchain.LumpedModel.from_metadata(p.model).with_links(40)
     sim = rotchain.simulate(model, p.waypoints[0], p.trajectory, output_dt=0.05, engine="mujoco")

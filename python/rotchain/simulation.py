@@ -91,7 +91,8 @@ class Simulation:
 class Taut:
     """Where a run of rigid rods stopped: the chain was pulled so nearly straight that its
     tension would stretch the real chain (axial stiffness ``k l0``) by more than its slack,
-    which rigid links cannot represent (the model page, section 3).
+    which rigid links cannot represent (the model page, section 3), and kept it so for
+    0.05 s (a kick's momentary spike does not stop a run).
 
     Attributes
     ----------
