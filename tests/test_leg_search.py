@@ -72,3 +72,19 @@ def test_envelope_goals_lie_just_inside_the_robots_limits(setting, chain):
         q = chain.configuration(*g)
         assert q.lobes == 2 and model.lambda_max(*g) <= 1e-6
         assert robot.feasible(abs(q.r), q.omega, q.h)[()] and not robot.feasible(1.03 * abs(q.r), q.omega, q.h)[()]
+
+
+def test_a_search_that_nothing_comes_near_stops_before_its_budget(setting, chain):
+    atlas, robot, reach, _ = setting
+    model = rotchain.LumpedModel(chain, links=20, mass="rods")
+    usable = atlas.stable & atlas.feasible(robot)
+    # One launch and one third-mode goal: no run of the probes or screens comes near it.
+    first = dynamic.launches(atlas, reach)[0]
+    one_launch = np.zeros(atlas.shape, bool)
+    one_launch.ravel()[first] = True
+    third = np.flatnonzero((usable & (atlas.crossings == 2)).ravel())
+    one_goal = np.zeros(atlas.shape, bool)
+    one_goal.ravel()[third[np.argmin(atlas.lambda_max.ravel()[third])]] = True
+    leg, account = leg_search.search(atlas, model, robot, one_launch, one_goal, ("crossings", 2), runs=2, links=(10, 20), budget=5_000.0)
+    assert leg is None and account.best == 0.0
+    assert 0.0 < account.spent < 5_000.0

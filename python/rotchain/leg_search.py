@@ -12,7 +12,8 @@ its runs' holds spent in the goal's mode near the goal's shape, a score that ris
 any run settles. A leg whose screen settles goes on to the full ensembles
 (:func:`rotchain.dynamic.judge`). Around the best-scored legs an evolution strategy draws
 new ones, its steps shrinking while no generation improves on the best and growing back
-when one does. The budget is in simulated seconds, the search's real cost, not in legs.
+when one does; when no probe or screen scores at all, it stops there. The budget is in
+simulated seconds, the search's real cost, not in legs.
 """
 
 from __future__ import annotations
@@ -197,6 +198,10 @@ def _search(atlas: Atlas, model: LumpedModel, screened: LumpedModel, robot: Mani
         best = account.best
         if seeds:
             batch, seeds = seeds[:CHILDREN], seeds[CHILDREN:]
+        elif best == 0.0:
+            # Not one run of the probes and screens came near the goal's mode: the legs
+            # around them have nothing to learn from.
+            break
         else:
             parents = _parents(pool)
             drawn = (child(atlas, parents[i % len(parents)].leg, model.chain, mode, step, rng) for i in range(CHILDREN))
@@ -251,7 +256,7 @@ def envelope_goals(atlas: Atlas, model: LumpedModel, robot: Manipulator, mask: N
     the grid; the grid samples that edge coarsely, the inverse map finds it exactly."""
     if not mask.any():
         return []
-    omega, h = (np.linspace(v[mask].min(), v[mask].max(), n) for v, n in ((atlas.omega, ENVELOPE_SPEEDS), (atlas.h, ENVELOPE_HEIGHTS)))
+    omega, h = (np.unique(np.linspace(v[mask].min(), v[mask].max(), n)) for v, n in ((atlas.omega, ENVELOPE_SPEEDS), (atlas.h, ENVELOPE_HEIGHTS)))
     om, hh = (a.ravel() for a in np.meshgrid(omega, h))
     lo, hi = np.zeros(om.size), np.full(om.size, model.chain.length)
     for _ in range(40):
