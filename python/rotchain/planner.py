@@ -624,7 +624,7 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
     mode = _mode_of(model.chain, g, atlas, targets)
     if not dyn.launches(atlas, reach):
         why = (f"goal {k + 1} {cut}, and the start's region holds no launch for a dynamic leg: no stable feasible configuration within "
-               f"{dyn.STRAIGHT:.0%} of the straight chain (|r| + L - h <= {dyn.STRAIGHT} L, {2e3 * dyn.PERTURBATION.controls:.0f} mm short of full length); "
+               f"{dyn.STRAIGHT:.0%} of the straight chain (|r| + L - h <= {dyn.STRAIGHT} L, its top at least {2e3 * dyn.PERTURBATION.controls:.0f} mm short of full length); "
                "dynamic planning needs an atlas that reaches the small Tbar and c where the chain turns nearly straight")
         return Plan([], [], [], None, nx.DiGraph(), why, described)
     skip: list[tuple[float, float, float]] = []
