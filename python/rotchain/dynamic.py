@@ -29,11 +29,12 @@ from ._core import ConvergenceError
 from .configuration import Configuration
 from .manipulator import Manipulator, Trajectory
 from .planar_modes import goal_frames, planar_modes
-from .simulation import Perturbation, simulate_ensemble
+from .simulation import Ensemble, Perturbation, simulate_ensemble
 from .stability import LumpedModel
 
 if TYPE_CHECKING:
     from .atlas import Atlas
+    from .chain import Chain
 
 #: A configuration ``(Lbar, Tbar, c)``.
 Point = tuple[float, float, float]
@@ -139,19 +140,30 @@ def verdict(
     Lbar, Tbar, c = goal
     target = chain.configuration(Lbar, Tbar, c)
     settled, distances = [], []
+    for held in window_frames(chain, ens, target, window):
+        if held is None:
+            settled.append(False)
+            distances.append(float("inf"))
+            continue
+        frames, d = held
+        distances.append(float(np.median(d)) / float(np.abs(target.rho).max()))
+        settled.append(float(np.mean(frames)) >= MODE_SHARE and distances[-1] <= NEAR)
+    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
+
+
+def window_frames(chain: Chain, ens: Ensemble, target: Configuration, window: tuple[float, float]) -> list[tuple[NDArray[np.bool_], NDArray[np.float64]] | None]:
+    """For each run of ``ens`` (kept with its frames), its frames inside ``window`` (s of
+    the unperturbed trajectory, stretched with the run's timing) that are in ``target``'s
+    mode and their distances from its shape (:func:`~rotchain.planar_modes.goal_frames`);
+    None for a run pulled taut before the window ends, or with no frame in it."""
+    out: list[tuple[NDArray[np.bool_], NDArray[np.float64]] | None] = []
     for run in ens.runs:
         sim = run.simulation
         assert sim is not None  # frames=True keeps them
         inside = (sim.t >= window[0] * run.timing - 1e-9) & (sim.t <= window[1] * run.timing + 1e-9)
-        if run.taut is not None or not inside.any():
-            # Pulled taut before the hold: the leg yanks the chain straight.
-            settled.append(False)
-            distances.append(float("inf"))
-            continue
-        frames, d = goal_frames(chain, planar_modes(sim.positions[inside]), target, NEAR)
-        distances.append(float(np.median(d)) / float(np.abs(target.rho).max()))
-        settled.append(float(np.mean(frames)) >= MODE_SHARE and distances[-1] <= NEAR)
-    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
+        # Pulled taut, the leg yanks the chain straight: such a run does not settle.
+        out.append(None if run.taut is not None or not inside.any() else goal_frames(chain, planar_modes(sim.positions[inside]), target, NEAR))
+    return out
 
 
 def judge(model: LumpedModel, leg: DynamicLeg, robot: Manipulator, hold: float, runs: int, seed: int = 0, threads: int | None = None) -> Verdict:

@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 from . import dynamic as dyn
 from ._core import ConvergenceError
 from .manipulator import Manipulator
-from .planar_modes import goal_frames, planar_modes
 from .simulation import simulate_ensemble
 from .stability import LumpedModel
 
@@ -111,15 +110,12 @@ def screen(model: LumpedModel, leg: dyn.DynamicLeg, robot: Manipulator, hold: fl
     target = model.chain.configuration(*leg.goal)
     radius = float(np.abs(target.rho).max())
     shares, settled = [], []
-    for run in ens.runs:
-        sim = run.simulation
-        assert sim is not None  # frames=True keeps them
-        inside = (sim.t >= window[0] * run.timing - 1e-9) & (sim.t <= window[1] * run.timing + 1e-9)
-        if run.taut is not None or not inside.any():
+    for held in dyn.window_frames(model.chain, ens, target, window):
+        if held is None:
             shares.append(0.0)
             settled.append(False)
             continue
-        frames, d = goal_frames(model.chain, planar_modes(sim.positions[inside]), target, dyn.NEAR)
+        frames, d = held
         shares.append(float(np.mean(frames & (d <= dyn.NEAR * radius))))
         settled.append(shares[-1] >= dyn.MODE_SHARE and float(np.median(d)) <= dyn.NEAR * radius)
     return Scored(leg, float(np.mean(shares)), float(np.mean(settled)) >= SCREEN_PASS)
