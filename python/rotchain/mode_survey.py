@@ -8,6 +8,7 @@ crossing) is the first mode, the S (one crossing) the second.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import time
@@ -62,8 +63,10 @@ def survey(atlas: Atlas, robot: Manipulator, modes: list[int] | None = None, **o
     """Plans from rest into each mode (by crossings; all the atlas holds by default) with
     dynamic legs allowed, ``options`` passed on to :func:`rotchain.plan`. An atlas unfit
     for dynamic planning is refused at once, with the reason."""
-    # The atlas's fitness is checked once, before any mode is tried.
-    _dynamic_search(atlas, True, options.get("runs", 20), options.get("budget", 40_000.0), options.get("dynamic_links", (20, 40)), False)
+    # The atlas's fitness and the options are checked once, before any mode is tried, with
+    # plan's own defaults for the options not given.
+    given = {k: options.get(k, p.default) for k, p in inspect.signature(plan).parameters.items() if k in ("runs", "budget", "dynamic_links")}
+    _dynamic_search(atlas, True, given["runs"], given["budget"], given["dynamic_links"], False)
     held = sorted(int(k) for k in np.unique(atlas.crossings))
     wanted = held if modes is None else [int(k) for k in modes]
     missing = [k for k in wanted if k not in held]
