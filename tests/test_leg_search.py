@@ -88,3 +88,10 @@ def test_a_search_that_nothing_comes_near_stops_before_its_budget(setting, chain
     leg, account = leg_search.search(atlas, model, robot, one_launch, one_goal, ("crossings", 2), runs=2, links=(10, 20), budget=5_000.0)
     assert leg is None and account.best == 0.0
     assert 0.0 < account.spent < 5_000.0
+
+
+@pytest.mark.parametrize("budget", [-1.0, float("nan"), float("inf")])
+def test_a_bad_budget_is_refused(setting, chain, budget):
+    atlas, robot, reach, mask = setting
+    with pytest.raises(ValueError, match=r"budget = .* \[0, inf\) simulated seconds"):
+        leg_search.search(atlas, rotchain.LumpedModel(chain, links=20), robot, reach, mask, ("lobes", 2), budget=budget)

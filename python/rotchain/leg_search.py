@@ -173,6 +173,8 @@ def search(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[
     account."""
     from tqdm.auto import tqdm
 
+    if not (np.isfinite(budget) and budget >= 0):
+        raise ValueError(f"budget = {budget} is outside its allowed range [0, inf) simulated seconds")
     screened = model.with_links(links[0])
     with tqdm(total=round(budget), unit="sim s", desc="dynamic legs", disable=not progress) as bar:
         account = Budget(float(budget), bar=bar)

@@ -633,7 +633,7 @@ def _with_dynamic_leg(atlas: Atlas, start: Target, goals: list[Target], k: int, 
     # goes on with what is left of the budget.
     for _ in range(LAUNCH_ATTEMPTS):
         leg, account = leg_search.search(atlas, model, robot, reach, mask, mode, hold=options.hold, seed=options.seed, threads=options.threads, skip=skip,
-                                         runs=search["runs"], links=search["links"], budget=search["budget"] - spent, progress=search["progress"])
+                                         runs=search["runs"], links=search["links"], budget=max(0.0, search["budget"] - spent), progress=search["progress"])
         spent, legs, best = spent + account.spent, legs + account.legs, max(best, account.best)
         if leg is None:
             why = (f"goal {k + 1} {cut}, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) "
