@@ -85,3 +85,56 @@ def test_the_atlas_command_on_a_scheduler(client, tmp_path, capsys):
     assert same(rotchain.Atlas.load(out), rotchain.Atlas.load(tmp_path / "here.h5"))
     assert main([*args, "--scheduler", client.scheduler.address]) == 2
     assert "--store" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def bow(chain):
+    model = rotchain.LumpedModel(chain, links=10)
+    q = chain.configuration(3.0, 2.0, 0.3)
+    traj = rotchain.Manipulator().time_parameterise([q.signed_controls] * 2, hold=[3.0, 0.0])
+    return model, q, traj
+
+
+def same_runs(a, b):
+    return len(a.runs) == len(b.runs) and all(
+        x.timing == y.timing and np.array_equal(x.simulation.positions, y.simulation.positions) and x.draw.factors == y.draw.factors
+        for x, y in zip(a.runs, b.runs))
+
+
+def test_an_ensemble_on_the_cluster_is_this_machines(client, bow):
+    model, q, traj = bow
+    kwargs = dict(runs=6, seed=4, windows=[(2.0, 3.0)], frames=True, uncertainty=rotchain.Uncertainty(links=(8, 12)))
+    assert same_runs(rotchain.simulate_ensemble(model, q, traj, client=client, **kwargs), rotchain.simulate_ensemble(model, q, traj, **kwargs))
+
+
+def test_an_ensemble_loses_no_run_to_a_killed_worker(bow):
+    model, q, traj = bow
+    kwargs = dict(runs=8, seed=1, windows=[(2.0, 3.0)], frames=True, uncertainty=rotchain.Uncertainty(links=(20, 40)))
+    local = rotchain.simulate_ensemble(model, q, traj, **kwargs)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as c:
+        result = {}
+        run = threading.Thread(target=lambda: result.update(ens=rotchain.simulate_ensemble(model, q, traj, client=c, **kwargs)))
+        run.start()
+        # Once the workers have started on the runs, one of them dies at once.
+        while sum(len(v) for v in c.processing().values()) < 2:
+            time.sleep(0.01)
+        victim = sorted(c.scheduler_info()["workers"])[0]
+        pending = len(c.processing()[victim])
+        try:
+            c.run(os._exit, 1, workers=[victim])
+        except Exception:  # noqa: BLE001 - the call cannot return from a dead worker
+            pass
+        run.join(timeout=300)
+        assert not run.is_alive() and pending >= 1
+    assert same_runs(result["ens"], local)
+
+
+def test_a_scheduler_that_does_not_answer_is_a_clear_error_and_nothing_is_written(tmp_path, capsys):
+    from rotchain.cli import SCHEDULER_TIMEOUT, main
+
+    out = tmp_path / "run.npz"
+    start = time.monotonic()
+    code = main(["simulate", "--paper-experiment", "--links", "4", "--runs", "2", "--scheduler", "tcp://127.0.0.1:9", "-o", str(out)])
+    assert code == 2 and time.monotonic() - start < SCHEDULER_TIMEOUT + 20
+    assert "--scheduler 'tcp://127.0.0.1:9' did not answer within" in capsys.readouterr().err
+    assert not out.exists()

@@ -18,7 +18,9 @@ from .manipulator import Manipulator, end_effector
 from .simulation.trajectory import Trajectory
 from .simulation.friction import JointFriction
 from .simulation.run import Simulation, simulate
-from .simulation.ensemble import Ensemble, Perturbation, simulate_ensemble
+from .simulation.ensemble import Ensemble, simulate_ensemble
+from .simulation.ensemble_runs import Perturbation
+from .simulation.uncertainty import Uncertainty
 from .simulation.planar_modes import planar_modes
 from .simulation.mujoco_engine import mjcf
 from .simulation.paper import paper_experiment, paper_start
@@ -45,6 +47,7 @@ __all__ = [
     "simulate",
     "simulate_ensemble",
     "Perturbation",
+    "Uncertainty",
     "Ensemble",
     "planar_modes",
     "mjcf",

@@ -151,26 +151,6 @@ class LumpedModel:
         windows: Sequence[tuple[float, float]] | None = None,
         friction: tuple[float, float, float] | None = None,
     ) -> RunRecord: ...
-    def ensemble(
-        self,
-        x0: _Floats,
-        v0: _Floats,
-        drive: Sequence[_Floats],
-        duration: float,
-        output_dt: float,
-        link_model: str,
-        runs: int,
-        seed: int,
-        velocity: float,
-        timing: float,
-        controls: float,
-        knots: float,
-        rtol: float = 1e-6,
-        atol: float = 1e-8,
-        windows: Sequence[tuple[float, float]] | None = None,
-        threads: int | None = None,
-        friction: tuple[float, float, float] | None = None,
-    ) -> list[EnsembleRecord]: ...
     def rod_air(self, x: _Floats, v: _Floats) -> _Floats: ...
     def steady_shapes(self, points: _Floats, tops: _Floats, rods: bool = False) -> _Floats: ...
     def check_edges(
@@ -200,4 +180,22 @@ class LumpedModel:
         threads: int | None = None,
     ) -> dict[str, NDArray[Any]]: ...
 
+#: One run of an ensemble: its model, start positions and velocities, drive columns,
+#: length (s), friction ``(damping, coulomb, smoothing)`` or None, and index.
+_EnsembleCase = tuple["LumpedModel", _Floats, _Floats, Sequence[_Floats], float, "tuple[float, float, float] | None", int]
+
+def ensemble(
+    cases: Sequence[_EnsembleCase],
+    output_dt: float,
+    link_model: str,
+    seed: int,
+    velocity: float,
+    timing: float,
+    controls: float,
+    knots: float,
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+    windows: Sequence[tuple[float, float]] | None = None,
+    threads: int | None = None,
+) -> list[EnsembleRecord]: ...
 def top_motion(drive: Sequence[_Floats], times: _Floats) -> tuple[_Floats, _Floats, _Floats]: ...

@@ -23,12 +23,15 @@ from .stability.storage import SUFFIXES
 from .stability.sweep import sweep
 
 if TYPE_CHECKING:
+    from dask.distributed import Client
+
     from .kinematics.configuration import Configuration
     from .manipulator import Manipulator
     from .planning.plans import Plan
     from .planning.targets import Target
     from .simulation.friction import JointFriction
     from .simulation.holds import Hold
+    from .simulation.run import Simulation
     from .simulation.trajectory import Trajectory
 
 ROBOTS = ("paper", "free")
@@ -58,14 +61,18 @@ class Ranged:
     ('[2, inf)', '(0, inf)', '(-inf, inf)')
     """
 
-    def __init__(self, kind: type[int] | type[float], lo: float | None = None, hi: float | None = None, lo_open: bool = False, hi_open: bool = False) -> None:
+    def __init__(self, kind: type[int] | type[float], lo: float | None = None, hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
+                 words: dict[str, float] | None = None) -> None:
         self.kind, self.lo, self.hi, self.lo_open, self.hi_open = kind, lo, hi, lo_open, hi_open
+        self.words = words or {}
         left = "(-inf" if lo is None else f"{'(' if lo_open else '['}{lo:g}"
         right = "inf)" if hi is None else f"{hi:g}{')' if hi_open else ']'}"
         self.text = f"{left}, {right}"
         self.__name__ = "integer" if kind is int else "number"
 
     def __call__(self, text: str) -> float:
+        if text in self.words:
+            return self.words[text]
         try:
             value = self.kind(text)
         except ValueError:
@@ -89,6 +96,22 @@ _FINITE = Ranged(float)
 _SLOPE = Ranged(float, 0, 1, lo_open=True, hi_open=True)
 _LINKS = Ranged(int, 2)
 _RUNS = Ranged(int, 1)
+#: The model's uncertainty, in units of the default's.
+_UNCERTAINTY = Ranged(float, 0, words={"default": 1.0, "none": 0.0})
+
+#: How long a scheduler may take to answer (s).
+SCHEDULER_TIMEOUT = 10.0
+
+
+def _client(address: str) -> Client:
+    """A client of the Dask scheduler at ``address``, or a ValueError if it does not
+    answer within ``SCHEDULER_TIMEOUT``."""
+    from dask.distributed import Client
+
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, TimeoutError) as e:
+        raise ValueError(f"--scheduler {address!r} did not answer within {SCHEDULER_TIMEOUT:g} s ({type(e).__name__}); nothing was run") from None
 
 
 def _chain_options(p: argparse.ArgumentParser) -> None:
@@ -173,9 +196,7 @@ def _atlas(args: argparse.Namespace) -> int:
     if args.scheduler:
         if not args.store:
             raise ValueError("--scheduler needs --store DIR, a directory every worker can write")
-        from dask.distributed import Client
-
-        client = Client(args.scheduler)
+        client = _client(args.scheduler)
         convergence = 0
     try:
         atlas = sweep(model, axes["Lbar"], axes["Tbar"], axes["c"], threads=args.threads, progress=not args.quiet, convergence=convergence,
@@ -307,29 +328,72 @@ def _experiment(args: argparse.Namespace) -> tuple[LumpedModel, Configuration | 
 
 
 def _ensemble(args: argparse.Namespace, model: LumpedModel, start: Configuration | Sequence[float], traj: Trajectory, holds: list[Hold],
-              friction: JointFriction) -> None:
+              friction: JointFriction, client: Client | None) -> None:
     """Judges the final hold by an ensemble of perturbed runs of the same trajectory, with
-    the same friction between the links as the single run."""
+    the same friction between the links as the single run, over the model's uncertainty
+    at the scale asked for."""
     from .planning.dynamic_legs import MODE_SHARE, NEAR, verdict
+    from .simulation.uncertainty import Uncertainty
 
     label, t0, t1, goal = holds[-1]
     assert goal is not None  # the final hold, a plan's or the experiment's, has its configuration
-    v = verdict(model, start, traj, goal, (t0, t1), args.runs, friction=friction)
-    print(f"ensemble of {v.runs} perturbed runs at {v.links} links: {v.success:.0%} settle in the {label} "
+    uncertainty = Uncertainty().scaled(args.uncertainty) if args.uncertainty > 0 else None
+    v = verdict(model, start, traj, goal, (t0, t1), args.runs, friction=friction, uncertainty=uncertainty, client=client)
+    over = "the nominal model" if uncertainty is None else f"the model's uncertainty at {args.uncertainty:g} times the default"
+    print(f"ensemble of {v.runs} perturbed runs over {over} ({v.links} links nominal): {v.success:.0%} settle in the {label} "
           f"(in its mode {MODE_SHARE:.0%} of the time, within {NEAR:.0%} of its radius at the median); median distance {v.distance:.0%} of the radius")
+
+
+def _robustness(args: argparse.Namespace, model: LumpedModel, start: Configuration | Sequence[float], traj: Trajectory, holds: list[Hold],
+                friction: JointFriction, client: Client | None, out: pathlib.Path) -> None:
+    """The robustness curves of the final hold, printed, saved beside the run and drawn."""
+    from .planning.robustness import robustness
+
+    label, t0, t1, goal = holds[-1]
+    assert goal is not None
+    runs = args.runs if args.runs > 1 else 10
+    curves = robustness(model, start, traj, goal, (t0, t1), runs=runs, friction=friction, client=client, progress=not args.quiet)
+    target = out.with_name(out.stem + "-robustness.json")
+    curves.save(target)
+    print(f"robustness in the {label}:\n{curves.summary()}\nwritten: {target}")
+    if args.figures:
+        print("figure: " + plots.robustness(curves, os.path.join(args.figures, "robustness.png"), f"robustness of the {label}"))
 
 
 def _simulate(args: argparse.Namespace) -> int:
     from .simulation.friction import JointFriction
-    from .simulation.holds import hold_summary, plan_holds
+    from .simulation.holds import plan_holds
     from .simulation.run import simulate
 
     model, start, traj, p, holds = _experiment(args)
     friction = JointFriction(damping=args.joint_damping, coulomb=args.joint_friction)
-    sim = simulate(model, start, traj, output_dt=args.output_dt, link_model=args.link_model, engine=args.engine, friction=friction)
-    holds = plan_holds(p, float(sim.t[-1])) if p is not None else holds
-    out = pathlib.Path(args.output)
-    sim.save(out)
+    # Connect first: a scheduler that does not answer leaves nothing written.
+    client = _client(args.scheduler) if args.scheduler else None
+    try:
+        sim = simulate(model, start, traj, output_dt=args.output_dt, link_model=args.link_model, engine=args.engine, friction=friction)
+        holds = plan_holds(p, float(sim.t[-1])) if p is not None else holds
+        out = pathlib.Path(args.output)
+        sim.save(out)
+        _report(args, model, sim, holds, out)
+        if args.mjcf:
+            from .simulation.mujoco_engine import mjcf
+
+            mjcf(model, traj, start=start, path=args.mjcf, friction=friction)
+            print(f"written: {args.mjcf} (the chain and trajectory as MJCF)")
+        if args.runs > 1 and not args.robustness:
+            _ensemble(args, model, start, traj, holds, friction, client)
+        if args.robustness:
+            _robustness(args, model, start, traj, holds, friction, client, out)
+    finally:
+        if client is not None:
+            client.close()
+    return 0
+
+
+def _report(args: argparse.Namespace, model: LumpedModel, sim: Simulation, holds: list[Hold], out: pathlib.Path) -> None:
+    """What a run did, printed, and its figures."""
+    from .simulation.holds import hold_summary
+
     print(f"simulated {sim.t[-1]:.1f} s at {model.links} links ({sim.link_model}, {sim.engine}, step {sim.dt:.2e} s); "
           f"largest link length error {sim.max_stretch.max():.1e}")
     if sim.distance is not None:
@@ -337,13 +401,6 @@ def _simulate(args: argparse.Namespace) -> int:
     for h in holds:
         print(hold_summary(sim, model.chain, h))
     print(f"at the end: crossings {sim.crossings[-1]}, lobes {sim.lobes[-1]}\nwritten: {out}")
-    if args.mjcf:
-        from .simulation.mujoco_engine import mjcf
-
-        mjcf(model, traj, start=start, path=args.mjcf, friction=friction)
-        print(f"written: {args.mjcf} (the chain and trajectory as MJCF)")
-    if args.runs > 1:
-        _ensemble(args, model, start, traj, holds, friction)
     if args.figures:
         marks = [h.start for h in holds]
         paths = [
@@ -352,7 +409,6 @@ def _simulate(args: argparse.Namespace) -> int:
             plots.simulation_animation(sim, os.path.join(args.figures, "simulation.gif")),
         ]
         print("figures: " + ", ".join(paths))
-    return 0
 
 
 def _shapes_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -444,6 +500,12 @@ def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     si.add_argument("--engine", choices=ENGINES, default="rotchain", help="rotchain's integrator or MuJoCo (the mujoco extra)")
     si.add_argument("--mjcf", metavar="FILE", help="also write the chain and its trajectory as MJCF, for MuJoCo")
     si.add_argument("--runs", type=_RUNS, default=1, help="with more than 1: also judge the final hold by an ensemble of this many perturbed rod runs")
+    si.add_argument("--uncertainty", type=_UNCERTAINTY, default=0.0, metavar="SCALE",
+                    help="each ensemble run draws its own model from the model's uncertainty: 'default', 'none' (the default) or a multiple of the default's ranges")
+    si.add_argument("--robustness", action="store_true", help="robustness curves of the final hold: runs that settle against the uncertainty's scale, all sources and each alone "
+                                                              "(--runs per ensemble, 10 by default)")
+    si.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) whose workers run the ensembles")
+    si.add_argument("--quiet", action="store_true", help="no progress bars")
     si.add_argument("--joint-damping", type=_NON_NEGATIVE, default=0.0, metavar="B", help="viscous friction between neighbouring links (N m s/rad; default none)")
     si.add_argument("--joint-friction", type=_NON_NEGATIVE, default=0.0, metavar="TAU", help="Coulomb friction torque between neighbouring links (N m; default none)")
     si.add_argument("--output-dt", type=_POSITIVE, default=0.02, help="seconds between saved frames")

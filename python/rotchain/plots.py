@@ -16,6 +16,7 @@ if TYPE_CHECKING:
     from .kinematics.configuration import Configuration, LumpedEquilibrium
     from .manipulator import Manipulator
     from .planning.plans import Plan
+    from .planning.robustness import Robustness
     from .simulation.run import Simulation
     from .stability.atlas import Atlas
 
@@ -314,3 +315,25 @@ def simulation_animation(sim: Simulation, path: str, frames: int = 150, fps: int
     FuncAnimation(fig, draw, frames=picks, blit=False).save(path, writer=PillowWriter(fps=fps), dpi=80)
     plt.close(fig)
     return path
+
+
+def robustness(curves: Robustness, path: str, title: str | None = None) -> str:
+    """Draws robustness curves (:func:`~rotchain.planning.robustness.robustness`): the share
+    of runs that settle against the uncertainty's scale, every source at once (bold) and
+    each alone, with the share a dynamic leg must reach, into the PNG file ``path``.
+    Returns ``path``."""
+    from .planning.dynamic_legs import SETTLE_SHARE
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for i, name in enumerate(curves.curves):
+        bold = name == "all"
+        ax.plot(curves.scales, 100 * curves.settled[i], "o-" if bold else ".-", lw=2.6 if bold else 1.2, color="k" if bold else f"C{i}",
+                label="all at once" if bold else f"{name} alone", zorder=3 if bold else 2)
+    ax.axhline(100 * SETTLE_SHARE, color="0.5", ls="--", lw=1, label=f"{SETTLE_SHARE:.0%} to keep a leg")
+    ax.set_xlabel("uncertainty, times the default range")
+    ax.set_ylabel(f"runs that settle in the goal (%, of {curves.runs})")
+    ax.set_ylim(-3, 103)
+    ax.set_title(title or "robustness to the model's uncertainty")
+    ax.legend(fontsize=7, ncol=2, loc="lower left")
+    return _save(fig, path)

@@ -7,7 +7,6 @@ use super::errors::{compute, internal, on_threads, to_py};
 use crate::kinematics::continuation::Options;
 use crate::stability::lumped::air::Air;
 use crate::stability::lumped::model::{Linearisation, LumpedModel};
-use crate::simulation::ensemble::{ensemble, Perturbation};
 use crate::error::Result;
 use crate::planning::legs::check_edges;
 use crate::names::Named;
@@ -28,7 +27,7 @@ use pyo3::types::PyDict;
 /// The Rust side of `rotchain.LumpedModel`.
 #[pyclass(name = "LumpedModel", module = "rotchain._core", frozen)]
 pub struct PyLumpedModel {
-    inner: LumpedModel,
+    pub(super) inner: LumpedModel,
 }
 
 /// An equilibrium's positions `(N+1, 3)`, tensions, node mass, rest length, rotation
@@ -45,7 +44,7 @@ fn equilibrium_dict<'py>(py: Python<'py>, positions: &[Vector3<f64>], tensions: 
 }
 
 /// The joints' friction from `(damping, coulomb, smoothing)`, checked; none without.
-fn friction_of(friction: Option<(f64, f64, f64)>) -> PyResult<JointFriction> {
+pub(super) fn friction_of(friction: Option<(f64, f64, f64)>) -> PyResult<JointFriction> {
     friction.map_or(Ok(JointFriction::NONE), |(b, c, s)| JointFriction::new(b, c, s).map_err(to_py))
 }
 
@@ -107,27 +106,6 @@ impl PyLumpedModel {
         let model = self.inner;
         let run = compute(py, || simulate(&model, &x, &v, &drive, duration, &settings))?;
         run_dict(py, run, model.links)
-    }
-
-    /// `runs` perturbed simulations in parallel (see `simulate`); perturbations `velocity`
-    /// (m/s), `timing` (relative), `controls` (m) at knots `knots` s apart. A list of the
-    /// runs' dicts, each with its `timing` factor.
-    #[pyo3(signature = (x0, v0, drive, duration, output_dt, link_model, runs, seed, velocity, timing, controls, knots, rtol=1e-6, atol=1e-8, windows=None, threads=None, friction=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn ensemble<'py>(&self, py: Python<'py>, x0: PyReadonlyArray2<'py, f64>, v0: PyReadonlyArray2<'py, f64>, drive: [PyReadonlyArray1<'py, f64>; 7], duration: f64, output_dt: f64, link_model: &str, runs: usize, seed: u64, velocity: f64, timing: f64, controls: f64, knots: f64, rtol: f64, atol: f64, windows: Option<Vec<(f64, f64)>>, threads: Option<usize>, friction: Option<(f64, f64, f64)>) -> PyResult<Vec<Bound<'py, PyDict>>> {
-        let friction = friction_of(friction)?;
-        let (x, v, drive, settings) = run_inputs(&x0, &v0, &drive, Settings { output_dt, rtol, atol, windows, friction, ..Settings::rods(output_dt) }, link_model)?;
-        let p = Perturbation { velocity, timing, controls, knots };
-        let model = self.inner;
-        let members = compute(py, || on_threads(threads, || ensemble(&model, &x, &v, &drive, duration, &settings, &p, runs, seed)))?;
-        members
-            .into_iter()
-            .map(|m| {
-                let d = run_dict(py, m.run, model.links)?;
-                d.set_item("timing", m.timing)?;
-                Ok(d)
-            })
-            .collect()
     }
 
     /// The air force on each rod (N, rows per link) at node positions `x` and velocities

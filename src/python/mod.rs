@@ -1,5 +1,5 @@
 //! The extension module `rotchain._core`: thin bindings that the Python package wraps
-//! (`chain`, `lumped`), how errors cross (`errors`), and the conversions (`convert`).
+//! (`chain`, `lumped`, `ensemble`), how errors cross (`errors`), and the conversions (`convert`).
 //!
 //! Every entry point releases the GIL while Rust computes, turns the crate's errors into
 //! `ValueError` (bad input) or `rotchain.ConvergenceError` (a solver gave up), and catches
@@ -10,6 +10,7 @@
 
 mod chain;
 mod convert;
+mod ensemble;
 mod errors;
 mod lumped;
 
@@ -81,6 +82,7 @@ fn vocabulary(m: &Bound<'_, PyModule>) -> PyResult<()> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(top_motion, m)?)?;
+    m.add_function(wrap_pyfunction!(ensemble::ensemble, m)?)?;
     m.add_class::<chain::PyChain>()?;
     m.add_class::<lumped::PyLumpedModel>()?;
     m.add("ConvergenceError", m.py().get_type::<ConvergenceError>())?;

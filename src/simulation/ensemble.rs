@@ -1,13 +1,16 @@
 //! Ensembles of simulations with perturbed start velocities, timing and controls, run in
-//! parallel: a leg is judged by how robustly the chain settles, not by one run.
+//! parallel: a leg is judged by how robustly the chain settles, not by one run. Each run
+//! may also have a model of its own (its chain, air, links and friction), as an ensemble
+//! over the model's uncertainty draws them.
 //!
 //! Run `k` draws its perturbations from its own random stream, seeded by the ensemble's
 //! seed and `k` alone, so every run, and the ensemble, is the same on any number of
-//! threads.
+//! threads and in any share of the runs computed apart.
 
 use crate::stability::lumped::model::LumpedModel;
 use crate::error::{check_count, Error, Result};
 use crate::simulation::drive::{Drive, Offsets};
+use crate::simulation::friction::JointFriction;
 use crate::simulation::simulator::{simulate, Run, Settings};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -93,8 +96,8 @@ fn least_slack(drive: &Drive, length: f64, a: f64, b: f64) -> f64 {
 /// The perturbed start velocities and drive of run `k`, and its timing factor. Where
 /// the chain is nearly taut (less slack than twice the offsets around a knot), the
 /// height's offset there only lowers the top: a rigid chain cannot be pulled longer.
-fn perturbed(v0: &[Vector3<f64>], drive: &Drive, duration: f64, length: f64, p: &Perturbation, seed: u64, k: usize) -> (Vec<Vector3<f64>>, Drive, f64) {
-    let mut rng = Stream::new(seed, k as u64);
+fn perturbed(v0: &[Vector3<f64>], drive: &Drive, duration: f64, length: f64, p: &Perturbation, seed: u64, k: u64) -> (Vec<Vector3<f64>>, Drive, f64) {
+    let mut rng = Stream::new(seed, k);
     let factor = 1.0 + p.timing * rng.symmetric();
     let mut drive = drive.stretched(factor);
     if p.controls > 0.0 {
@@ -120,31 +123,43 @@ fn perturbed(v0: &[Vector3<f64>], drive: &Drive, duration: f64, length: f64, p: 
     (v, drive, factor)
 }
 
-/// Runs `runs` simulations from `x0`, `v0` along `drive`, each perturbed by `p` from the
-/// random stream of `seed` and its index, in parallel on the current rayon pool. The
-/// settings' windows are in the unperturbed drive's time and stretch with each run's.
-#[allow(clippy::too_many_arguments)]
-pub fn ensemble(
-    model: &LumpedModel,
-    x0: &[Vector3<f64>],
-    v0: &[Vector3<f64>],
-    drive: &Drive,
-    duration: f64,
-    settings: &Settings,
-    p: &Perturbation,
-    runs: usize,
-    seed: u64,
-) -> Result<Vec<Member>> {
-    check_count("runs", runs, 1, 1_000_000)?;
+/// One run of an ensemble before its perturbations: its model, start state and drive, the
+/// friction between its links, and its index `k`, which picks its random stream.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// The run's model (its chain, air and links).
+    pub model: LumpedModel,
+    /// Start positions of the nodes, m.
+    pub x0: Vec<Vector3<f64>>,
+    /// Start velocities of the nodes, m/s, before the perturbation.
+    pub v0: Vec<Vector3<f64>>,
+    /// The robot's unperturbed drive.
+    pub drive: Drive,
+    /// Length of the unperturbed run, s.
+    pub duration: f64,
+    /// The friction between the run's links.
+    pub friction: JointFriction,
+    /// The run's index in its ensemble.
+    pub index: u64,
+}
+
+/// Runs the `cases`, each perturbed by `p` from the random stream of `seed` and its index,
+/// in parallel on the current rayon pool, with `settings` and each case's own friction.
+/// The settings' windows are in the unperturbed drive's time and stretch with each run's.
+pub fn ensemble(cases: &[Case], settings: &Settings, p: &Perturbation, seed: u64) -> Result<Vec<Member>> {
+    check_count("runs", cases.len(), 1, 1_000_000)?;
     p.check()?;
-    drive.check()?;
-    (0..runs)
-        .into_par_iter()
-        .map(|k| {
-            let (v, drive, factor) = perturbed(v0, drive, duration, model.chain.length, p, seed, k);
+    for case in cases {
+        case.drive.check()?;
+    }
+    cases
+        .par_iter()
+        .enumerate()
+        .map(|(i, case)| {
+            let (v, drive, factor) = perturbed(&case.v0, &case.drive, case.duration, case.model.chain.length, p, seed, case.index);
             let windows = settings.windows.as_ref().map(|w| w.iter().map(|&(a, b)| (a * factor, b * factor)).collect());
-            let settings = Settings { windows, ..settings.clone() };
-            let run = simulate(model, x0, &v, &drive, duration * factor, &settings).map_err(|e| e.at_element(k))?;
+            let settings = Settings { windows, friction: case.friction, ..settings.clone() };
+            let run = simulate(&case.model, &case.x0, &v, &drive, case.duration * factor, &settings).map_err(|e| e.at_element(i))?;
             Ok(Member { timing: factor, run })
         })
         .collect()
@@ -156,6 +171,11 @@ mod tests {
     use crate::kinematics::chain::Chain;
     use crate::stability::lumped::equilibrium::PAPER_STIFFNESS;
     use crate::simulation::simulator::LinkModel;
+
+    /// `runs` runs of one model, start and drive, indexed from 0.
+    fn repeated(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], drive: &Drive, duration: f64, friction: JointFriction, runs: usize) -> Vec<Case> {
+        (0..runs as u64).map(|index| Case { model: *model, x0: x0.to_vec(), v0: v0.to_vec(), drive: drive.clone(), duration, friction, index }).collect()
+    }
 
     fn setup() -> (LumpedModel, Vec<Vector3<f64>>, Vec<Vector3<f64>>, Drive) {
         let m = LumpedModel::new(Chain::default(), 8, PAPER_STIFFNESS, None).unwrap();
@@ -173,10 +193,13 @@ mod tests {
         let settings = Settings { windows: Some(vec![(1.5, 2.0)]), ..Settings { link_model: LinkModel::Rods, ..Settings::rods(0.05) } };
         let on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-            pool.install(|| ensemble(&m, &x, &v, &drive, 2.0, &settings, &p, 6, 7).unwrap())
+            pool.install(|| ensemble(&repeated(&m, &x, &v, &drive, 2.0, JointFriction::NONE, 6), &settings, &p, 7).unwrap())
         };
         let (one, two) = (on(1), on(2));
         assert_eq!(one, two);
+        // A share of the runs computed apart is the same as in the whole ensemble.
+        let part = ensemble(&repeated(&m, &x, &v, &drive, 2.0, JointFriction::NONE, 6)[3..5], &settings, &p, 7).unwrap();
+        assert_eq!(part, one[3..5]);
         // The runs differ from one another, and each keeps only its window's samples.
         assert!(one[0].run.positions != one[1].run.positions && one[0].timing != one[1].timing);
         for member in &one {
@@ -187,18 +210,38 @@ mod tests {
     }
 
     #[test]
+    fn each_run_has_its_own_model_and_friction() {
+        let (m, x, v, drive) = setup();
+        let p = Perturbation { velocity: 0.0, timing: 0.0, controls: 0.0, knots: 1.0 };
+        let mut cases = repeated(&m, &x, &v, &drive, 1.0, JointFriction::NONE, 2);
+        cases[1].friction = JointFriction::new(1e-4, 0.0, 0.01).unwrap();
+        let coarse = LumpedModel::new(Chain::default(), 4, PAPER_STIFFNESS, None).unwrap();
+        let eq = coarse.equilibrium(&coarse.chain.point(3.0, 2.0, 0.3).unwrap()).unwrap();
+        let w = eq.omega;
+        let v4: Vec<_> = eq.positions.iter().map(|p| Vector3::new(-w * p[1], w * p[0], 0.0)).collect();
+        cases.push(Case { model: coarse, x0: eq.positions.clone(), v0: v4, drive: Drive::turning(eq.top()[0], eq.top()[2], w, 1.0), duration: 1.0, friction: JointFriction::NONE, index: 2 });
+        let runs = ensemble(&cases, &Settings::rods(0.1), &p, 0).unwrap();
+        assert_eq!(runs[2].run.positions.len(), runs[2].run.t.len() * 15);
+        assert_eq!(runs[0].run.positions.len(), runs[0].run.t.len() * 27);
+        // A steady whirl does not feel the friction: the two runs of the same model agree.
+        let gap = runs[0].run.positions.iter().zip(&runs[1].run.positions).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(gap < 1e-6, "{gap}");
+    }
+
+    #[test]
     fn rejects_bad_perturbations() {
         let (m, x, v, drive) = setup();
         let ok = Perturbation { velocity: 0.0, timing: 0.0, controls: 0.0, knots: 1.0 };
         let s = Settings::rods(0.1);
-        assert!(ensemble(&m, &x, &v, &drive, 1.0, &s, &ok, 0, 0).unwrap_err().to_string().contains("runs"));
+        let cases = repeated(&m, &x, &v, &drive, 1.0, JointFriction::NONE, 2);
+        assert!(ensemble(&[], &s, &ok, 0).unwrap_err().to_string().contains("runs"));
         for (bad, name) in [
             (Perturbation { velocity: -1.0, ..ok }, "velocity"),
             (Perturbation { timing: 1.5, ..ok }, "timing"),
             (Perturbation { controls: f64::NAN, ..ok }, "controls"),
             (Perturbation { knots: 0.0, ..ok }, "knots"),
         ] {
-            assert!(ensemble(&m, &x, &v, &drive, 1.0, &s, &bad, 2, 0).unwrap_err().to_string().contains(name));
+            assert!(ensemble(&cases, &s, &bad, 0).unwrap_err().to_string().contains(name));
         }
     }
 }

@@ -28,14 +28,18 @@ from numpy.typing import ArrayLike, NDArray
 from .._core import ConvergenceError
 from ..kinematics.configuration import Configuration
 from ..manipulator import Manipulator
-from ..simulation.ensemble import Ensemble, Perturbation, simulate_ensemble
+from ..simulation.ensemble import Ensemble, EnsembleRun, simulate_ensemble
+from ..simulation.ensemble_runs import Perturbation
 from ..simulation.planar_modes import goal_frames, planar_modes
 from ..simulation.trajectory import Trajectory
 from ..stability.lumped_model import LumpedModel
 
 if TYPE_CHECKING:
+    from dask.distributed import Client
+
     from ..kinematics.chain import Chain
     from ..simulation.friction import JointFriction
+    from ..simulation.uncertainty import Uncertainty
     from ..stability.atlas import Atlas
 
 #: A configuration ``(Lbar, Tbar, c)``.
@@ -130,22 +134,39 @@ def verdict(
     seed: int = 0,
     threads: int | None = None,
     friction: JointFriction | None = None,
+    uncertainty: Uncertainty | None = None,
+    client: Client | None = None,
 ) -> Verdict:
     """Runs an ensemble of ``trajectory`` from ``start`` on ``model`` (rods, with
-    ``friction`` between the links if given) and judges whether its runs settle at the
-    configuration ``goal`` (``(Lbar, Tbar, c)``) during the time ``window`` (s) of the
-    unperturbed trajectory."""
-    chain = model.chain
+    ``friction`` between the links if given, each run drawing its model from
+    ``uncertainty`` if given, on ``client``'s cluster if given) and judges whether its
+    runs settle at the configuration ``goal`` (``(Lbar, Tbar, c)``; a run that drew its
+    model, at its own configuration at the goal's controls) during the time ``window``
+    (s) of the unperturbed trajectory."""
     try:
         ens = simulate_ensemble(model, start, trajectory, runs=runs, perturb=PERTURBATION, seed=seed, windows=[window], frames=True, threads=threads,
-                                friction=friction)
+                                friction=friction, uncertainty=uncertainty, client=client)
     except ConvergenceError:
         # A perturbed run the integrator cannot follow is no leg that settles robustly.
         return Verdict(0.0, float("inf"), runs, model.links)
-    Lbar, Tbar, c = goal
-    target = chain.configuration(Lbar, Tbar, c)
+    settled, distances = run_outcomes(model.chain, ens, model.chain.configuration(float(goal[0]), float(goal[1]), float(goal[2])), window)
+    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
+
+
+def run_outcomes(chain: Chain, ens: Ensemble, goal: Configuration, window: tuple[float, float]) -> tuple[list[bool], list[float]]:
+    """For each run of ``ens`` (kept with its frames), whether it settled at ``goal`` (of
+    the nominal ``chain``; for a run that drew its model, at its own counterpart) during
+    ``window``, and its median distance from that shape in goal radii (inf for a run
+    without frames there, or pulled taut)."""
     settled, distances = [], []
-    for held in window_frames(chain, ens, target, window):
+    for run in ens.runs:
+        try:
+            target = run.counterpart(goal)
+        except ValueError:
+            # The drawn chain has no steady configuration at the goal's controls.
+            held = None
+        else:
+            held = window_frames(run.chain(chain), run, target, window)
         if held is None:
             settled.append(False)
             distances.append(float("inf"))
@@ -153,22 +174,19 @@ def verdict(
         frames, d = held
         distances.append(float(np.median(d)) / float(np.abs(target.rho).max()))
         settled.append(float(np.mean(frames)) >= MODE_SHARE and distances[-1] <= NEAR)
-    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
+    return settled, distances
 
 
-def window_frames(chain: Chain, ens: Ensemble, target: Configuration, window: tuple[float, float]) -> list[tuple[NDArray[np.bool_], NDArray[np.float64]] | None]:
-    """For each run of ``ens`` (kept with its frames), its frames inside ``window`` (s of
-    the unperturbed trajectory, stretched with the run's timing) that are in ``target``'s
-    mode and their distances from its shape (:func:`~rotchain.simulation.planar_modes.goal_frames`);
-    None for a run pulled taut before the window ends, or with no frame in it."""
-    out: list[tuple[NDArray[np.bool_], NDArray[np.float64]] | None] = []
-    for run in ens.runs:
-        sim = run.simulation
-        assert sim is not None  # frames=True keeps them
-        inside = (sim.t >= window[0] * run.timing - 1e-9) & (sim.t <= window[1] * run.timing + 1e-9)
-        # Pulled taut, the leg yanks the chain straight: such a run does not settle.
-        out.append(None if run.taut is not None or not inside.any() else goal_frames(chain, planar_modes(sim.positions[inside]), target, NEAR))
-    return out
+def window_frames(chain: Chain, run: EnsembleRun, target: Configuration, window: tuple[float, float]) -> tuple[NDArray[np.bool_], NDArray[np.float64]] | None:
+    """The frames of ``run`` (kept with its frames) inside ``window`` (s of the unperturbed
+    trajectory, stretched with the run's timing) that are in ``target``'s mode, and their
+    distances from its shape (:func:`~rotchain.simulation.planar_modes.goal_frames`); None
+    for a run pulled taut before the window ends, or with no frame in it."""
+    sim = run.simulation
+    assert sim is not None  # frames=True keeps them
+    inside = (sim.t >= window[0] * run.timing - 1e-9) & (sim.t <= window[1] * run.timing + 1e-9)
+    # Pulled taut, the leg yanks the chain straight: such a run does not settle.
+    return None if run.taut is not None or not inside.any() else goal_frames(chain, planar_modes(sim.positions[inside]), target, NEAR)
 
 
 def judge(model: LumpedModel, leg: DynamicLeg, robot: Manipulator, hold: float, runs: int, seed: int = 0, threads: int | None = None) -> Verdict:

@@ -111,7 +111,8 @@ def screen(model: LumpedModel, leg: dyn.DynamicLeg, robot: Manipulator, hold: fl
     target = model.chain.configuration(*leg.goal)
     radius = float(np.abs(target.rho).max())
     shares, settled = [], []
-    for held in dyn.window_frames(model.chain, ens, target, window):
+    for run in ens.runs:
+        held = dyn.window_frames(model.chain, run, target, window)
         if held is None:
             shares.append(0.0)
             settled.append(False)

@@ -1,6 +1,7 @@
 """Ensembles of perturbed runs of one trajectory, run in parallel in Rust and judged window
 by window: the share of each window a run spends in each mode, and its distance from the
-steady configurations the robot's controls admit."""
+steady configurations the robot's controls admit. Each run may also draw a model of its
+own from the model's uncertainty (:mod:`.uncertainty`)."""
 
 from __future__ import annotations
 
@@ -11,51 +12,24 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .._checks import choice, count, non_negative, positive, seed as checked_seed
+from .._checks import choice, count, positive, seed as checked_seed
 from ..kinematics.configuration import Configuration
 from ..manipulator import Manipulator
 from ..stability.lumped_model import LumpedModel
-from .friction import JointFriction, acting, core_values
+from .ensemble_cluster import run_on_cluster
+from .ensemble_runs import EnsembleJob, Perturbation
+from .friction import JointFriction, acting
 from .planar_modes import THRESHOLD, planar_modes, steady_distance
 from .run import LINK_MODELS, Simulation, Taut, _check_robot, _simulation
-from .start_and_drive import drive_columns, start_state
+from .start_and_drive import start_state
 from .trajectory import Trajectory
+from .uncertainty import ModelDraw, Uncertainty
 
 if TYPE_CHECKING:
+    from dask.distributed import Client
+
     from .._core import EnsembleRecord
     from ..kinematics.chain import Chain
-
-
-@dataclass(frozen=True)
-class Perturbation:
-    """The perturbations of an ensemble's runs.
-
-    Attributes
-    ----------
-    velocity : float
-        Standard deviation of each start velocity component of a moving node (m/s).
-    timing : float
-        Largest relative change of the timing: each run's trajectory is stretched in time
-        by a factor drawn uniformly from ``1 +- timing``.
-    controls : float
-        Largest offset of the robot's ``r`` and ``h`` (m), drawn uniformly at knots
-        ``knots`` seconds apart (none at the start) and joined smoothly.
-    knots : float
-        Interval between those knots (s).
-    """
-
-    velocity: float = 1e-3
-    timing: float = 0.1
-    controls: float = 5e-4
-    knots: float = 5.0
-
-    def __post_init__(self) -> None:
-        for name in ("velocity", "timing", "controls"):
-            non_negative(name, getattr(self, name))
-        if self.timing >= 1:
-            raise ValueError(f"timing = {self.timing} is outside its allowed range [0, 1)")
-        if not (np.isfinite(self.knots) and self.knots > 0):
-            raise ValueError(f"knots = {self.knots} is outside its allowed range (0, inf)")
 
 
 @dataclass(frozen=True)
@@ -92,13 +66,23 @@ class Window:
 @dataclass(frozen=True, eq=False)
 class EnsembleRun:
     """One run of an ensemble: its timing factor, its windows, where it stopped if the
-    chain was pulled taut, and, when asked for, its frames (the samples inside the
-    windows)."""
+    chain was pulled taut, when asked for its frames (the samples inside the windows),
+    and in an ensemble over the model's uncertainty the model it drew."""
 
     timing: float
     windows: list[Window]
     simulation: Simulation | None
     taut: Taut | None = None
+    draw: ModelDraw | None = None
+
+    def chain(self, nominal: Chain) -> Chain:
+        """The run's chain: its draw's, or the ``nominal`` one."""
+        return nominal if self.draw is None else self.draw.model.chain
+
+    def counterpart(self, q: Configuration) -> Configuration:
+        """The run's own configuration at the nominal configuration ``q``'s controls:
+        ``q`` itself unless the run drew its model."""
+        return q if self.draw is None else self.draw.counterpart(q)
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,6 +92,7 @@ class Ensemble:
     runs: list[EnsembleRun]
     perturbation: Perturbation
     seed: int
+    uncertainty: Uncertainty | None = None
 
     def fraction(self, window: int, crossings: int, lobes: int) -> NDArray[np.float64]:
         """Per run, the fraction of window ``window`` spent in mode ``(crossings, lobes)``."""
@@ -161,20 +146,27 @@ def simulate_ensemble(
     robot: Manipulator | None = None,
     threads: int | None = None,
     friction: JointFriction | None = None,
+    uncertainty: Uncertainty | None = None,
+    client: Client | None = None,
 ) -> Ensemble:
     """``runs`` simulations of ``trajectory`` from ``start`` (as :func:`~rotchain.simulate`), each
     with its start velocities, timing and controls perturbed by ``perturb``, run in
     parallel in Rust (on ``threads`` threads, all by default) without the GIL. Run ``k``
     draws from a random stream of ``seed`` (0 to ``2**64 - 1``) and ``k`` alone, so the
-    ensemble is the same on any number of threads.
+    ensemble is the same on any number of threads, and on a cluster.
+
+    With an ``uncertainty`` (a :class:`~rotchain.Uncertainty`) each run draws its own chain,
+    air, links and friction (added to ``friction``) and starts in its own configuration at
+    ``start``'s controls. With a ``dask.distributed.Client`` as ``client`` the cluster's
+    workers run them; a run whose worker is lost is run again elsewhere.
 
     ``windows`` is a list of ``(start, end)`` times (s) of the unperturbed trajectory, by
     default its last 5 s; a run's windows stretch with its timing. For each window each run
     reports the fraction of samples in each mode (counted as :func:`~rotchain.simulate` does) and
-    the median distance to the nearest steady configuration with the robot's controls at
-    the window's end. Only the samples inside the windows are kept, and returned with
-    ``frames=True``. ``friction`` (a :class:`~rotchain.JointFriction`) acts between the
-    links of every run.
+    the median distance to the nearest steady configuration of its own chain with the
+    robot's controls at the window's end. Only the samples inside the windows are kept, and
+    returned with ``frames=True``. ``friction`` (a :class:`~rotchain.JointFriction`) acts
+    between the links of every run.
 
     >>> import rotchain
     >>> chain = rotchain.Chain()
@@ -183,28 +175,36 @@ def simulate_ensemble(
     >>> ens = simulate_ensemble(rotchain.LumpedModel(chain, links=10), q, hold, runs=4, windows=[(0.5, 1.0)])
     >>> ens.fraction(0, crossings=0, lobes=1).tolist(), bool(ens.distance(0).max() < 0.005)
     ([1.0, 1.0, 1.0, 1.0], True)
+    >>> drawn = simulate_ensemble(rotchain.LumpedModel(chain, links=10), q, hold, runs=2, windows=[(0.5, 1.0)],
+    ...                           uncertainty=rotchain.Uncertainty(links=(8, 12)))
+    >>> sorted(run.draw.model.links for run in drawn.runs), drawn.fraction(0, crossings=0, lobes=1).tolist()
+    ([8, 12], [1.0, 1.0])
     """
+    job = _job(model, start, trajectory, runs, perturb, seed, windows, duration, output_dt, link_model, rtol, atol, robot, friction, uncertainty)
+    raw = job.run(range(runs), threads) if client is None else run_on_cluster(client, job, runs)
+    draws = job.draws(model, range(runs))
+    return _ensemble(model, raw, job, frames, threshold, draws)
+
+
+def _job(model: LumpedModel, start: Configuration | Sequence[float], trajectory: Trajectory, runs: int, perturb: Perturbation, seed: int,
+         windows: Sequence[tuple[float, float]] | None, duration: float | None, output_dt: float, link_model: str, rtol: float, atol: float,
+         robot: Manipulator | None, friction: JointFriction | None, uncertainty: Uncertainty | None) -> EnsembleJob:
+    """The ensemble's checked arguments as a job for its runs."""
     choice("link_model", link_model, LINK_MODELS)
-    runs, seed = _runs(runs, perturb), checked_seed(seed)
-    trajectory = Trajectory.of(trajectory)
-    _check_robot(robot, trajectory)
-    drive = drive_columns(trajectory)
-    duration = float(drive[0][-1]) if duration is None else positive("duration", duration)
-    spans = _windows(windows, duration)
-    x0, v0 = start_state(model, start, trajectory, link_model)
-    raw = model._core.ensemble(
-        x0, v0, drive, duration, positive("output_dt", output_dt), link_model, runs, seed,
-        perturb.velocity, perturb.timing, perturb.controls, perturb.knots, float(rtol), float(atol), spans, threads, core_values(friction),
-    )
-    return _ensemble(model, raw, trajectory, spans, link_model, frames, threshold, perturb, seed, acting(friction))
-
-
-def _runs(runs: int, perturb: Perturbation) -> int:
-    """The checked size of an ensemble, after checking its perturbation."""
-    runs = count("runs", runs, 1)
+    count("runs", runs, 1)
     if not isinstance(perturb, Perturbation):
         raise ValueError(f"perturb = {perturb!r} must be a rotchain.Perturbation")
-    return runs
+    if uncertainty is not None and not isinstance(uncertainty, Uncertainty):
+        raise ValueError(f"uncertainty = {uncertainty!r} must be a rotchain.Uncertainty or None")
+    trajectory = Trajectory.of(trajectory)
+    _check_robot(robot, trajectory)
+    end = float(trajectory["t"][-1])
+    duration = end if duration is None else positive("duration", duration)
+    point = (start.Lbar, start.Tbar, start.c) if isinstance(start, Configuration) else tuple(float(v) for v in start)
+    # The nominal start is checked here, so that a bad one fails before any run.
+    start_state(model, point, trajectory, link_model)
+    return EnsembleJob(model.to_metadata(), point, trajectory, duration, acting(friction), uncertainty, perturb, checked_seed(seed),  # type: ignore[arg-type]
+                       _windows(windows, duration), positive("output_dt", output_dt), link_model, float(rtol), float(atol))
 
 
 def _windows(windows: Sequence[tuple[float, float]] | None, duration: float) -> list[tuple[float, float]]:
@@ -218,13 +218,18 @@ def _windows(windows: Sequence[tuple[float, float]] | None, duration: float) -> 
     return spans
 
 
-def _ensemble(model: LumpedModel, raw: list[EnsembleRecord], trajectory: Trajectory, windows: list[tuple[float, float]], link_model: str,
-              frames: bool, threshold: float, perturb: Perturbation, seed: int, friction: JointFriction | None) -> Ensemble:
-    """The ensemble of the engine's raw runs, each summarised window by window."""
-    candidates = [_window_candidates(model.chain, w, trajectory) for w in windows]
+def _ensemble(model: LumpedModel, raw: list[EnsembleRecord], job: EnsembleJob, frames: bool, threshold: float, draws: list[ModelDraw] | None) -> Ensemble:
+    """The ensemble of the engine's raw runs, each summarised window by window against the
+    steady configurations of its own chain."""
+    nominal = [_window_candidates(model.chain, w, job.trajectory) for w in job.windows]
     out = []
-    for member in raw:
-        sim = _simulation(model, member, trajectory, link_model, "rotchain", plan=frames, friction=friction)
-        summary = [_window_summary(model.chain, sim, w, c, member["timing"], threshold) for w, c in zip(windows, candidates)]
-        out.append(EnsembleRun(member["timing"], summary, sim if frames else None, sim.taut))
-    return Ensemble(out, perturb, seed)
+    for k, member in enumerate(raw):
+        draw = None if draws is None else draws[k]
+        own = model if draw is None else draw.model
+        trajectory = job.trajectory if draw is None else draw.trajectory(job.trajectory)
+        friction = job.friction if draw is None else acting(draw.friction_with(job.friction))
+        candidates = nominal if draw is None else [_window_candidates(own.chain, w, trajectory) for w in job.windows]
+        sim = _simulation(own, member, trajectory, job.link_model, "rotchain", plan=frames and draw is None, friction=friction)
+        summary = [_window_summary(own.chain, sim, w, c, member["timing"], threshold) for w, c in zip(job.windows, candidates)]
+        out.append(EnsembleRun(member["timing"], summary, sim if frames else None, sim.taut, draw))
+    return Ensemble(out, job.perturb, job.seed, job.uncertainty)
