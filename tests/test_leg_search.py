@@ -45,10 +45,23 @@ def test_only_stable_goals_of_the_mode_are_admitted(setting, chain):
     leg = dynamic.candidates(atlas, robot, reach, mask)[0]
     q = chain.configuration(*leg.goal)
     assert q.lobes == 2
-    assert leg_search.admissible(model, robot, ("lobes", 2), leg) == (model.lambda_max(*leg.goal) <= 1e-6)
-    assert not leg_search.admissible(model, robot, ("lobes", 3), leg)
+    stable = leg_search.StableGoals(model, None, 20)
+    assert leg_search.admissible(model, robot, ("lobes", 2), leg, stable) == (model.lambda_max(*leg.goal) <= 1e-6)
+    assert not leg_search.admissible(model, robot, ("lobes", 3), leg, stable)
     # A goal whose controls leave the robot's limits is no leg either.
-    assert not leg_search.admissible(model, rotchain.Manipulator(omega_max=5.0), ("lobes", 2), leg)
+    assert not leg_search.admissible(model, rotchain.Manipulator(omega_max=5.0), ("lobes", 2), leg, stable)
+
+
+def test_a_goal_must_hold_with_the_largest_friction_the_uncertainty_draws():
+    # The paper's hold at [F] stays stable up to the default's largest friction; the
+    # plan's S nearer the axis does not: joint damping makes it unstable.
+    model = rotchain.LumpedModel(rotchain.Chain(), links=20, mass="rods")
+    u = rotchain.Uncertainty()
+    F, S = (39.959225280326194, 11.483388428284051, 0.9371602292335018), (34.598550591550065, 5.182457059351175, 0.9780481443840487)
+    assert dynamic.holds_stably(model, F, u) and dynamic.holds_stably(model, F, None)
+    assert dynamic.holds_stably(model, S, None) and not dynamic.holds_stably(model, S, u)
+    stable = leg_search.StableGoals(model, u, 40)
+    assert stable(F) and not stable(S) and len(stable.known) == 2 and leg_search.StableGoals(model, None, 40)(S)
 
 
 def test_the_search_spends_its_budget_in_simulated_seconds(setting, chain):

@@ -25,7 +25,7 @@ def setup():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        ({"damping": -1e-6}, r"damping = -1e-06 is outside its allowed range \[0, inf\)"),
+        ({"bending_damping": -1e-6}, r"bending_damping = -1e-06 is outside its allowed range \[0, inf\)"),
         ({"coulomb": float("nan")}, r"coulomb = nan is outside its allowed range \[0, inf\)"),
         ({"c_n": (2.0, 0.5)}, r"c_n = \(2.0, 0.5\): its ends are reversed"),
         ({"length": (0.0, 1.02)}, r"length = \(0.0, 1.02\): it is outside \(0, inf\)"),
@@ -48,13 +48,13 @@ def test_a_bad_scale_is_refused(scale):
 def test_scales_and_sources():
     u = rotchain.Uncertainty()
     assert u.scaled(1.0) == u and u.scaled(0.0) == rotchain.Uncertainty.none()
-    assert u.scaled(2.0).length == pytest.approx((0.98**2, 1.02**2)) and u.scaled(0.5).damping == u.damping / 2
+    assert u.scaled(2.0).length == pytest.approx((0.98**2, 1.02**2)) and u.scaled(0.5).bending_damping == u.bending_damping / 2
     for source in SOURCES:
         alone = u.alone(source)
         factors = ("c_n", "c_f", "air_density", "density", "length")
         varied = [f for f in factors if getattr(alone, f) != (1.0, 1.0)]
         assert varied == ([source] if source in factors else [])
-        assert (alone.damping > 0) == (source == "friction") and bool(alone.links) == (source == "links")
+        assert (alone.bending_damping > 0) == (source == "friction") and bool(alone.links) == (source == "links")
     with pytest.raises(ValueError, match="source = 'wind' is not one of"):
         u.alone("wind")
 
@@ -70,7 +70,8 @@ def test_each_draw_is_its_seed_and_index_alone_and_in_range(setup):
         for name in ("c_n", "c_f", "air_density", "density", "length"):
             low, high = getattr(u, name)
             assert low <= d.factors[name] <= high
-        assert 0 <= d.friction.damping <= u.damping and 0 <= d.friction.coulomb <= u.coulomb
+        # The joint damping is the bending damping over the drawn chain's link length.
+        assert 0 <= d.friction.damping <= u.bending_damping * d.model.links / d.model.chain.length and 0 <= d.friction.coulomb <= u.coulomb
         chain, air = d.model.chain, d.model.air
         assert chain.length == pytest.approx(0.5 * d.factors["length"]) and air.c_n == pytest.approx(1.17 * d.factors["c_n"])
     assert {d.model.links for d in draws} == {20, 40}

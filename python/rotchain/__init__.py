@@ -16,7 +16,7 @@ from .stability.sweep import sweep
 from .kinematics.continuation import Branch, follow
 from .manipulator import Manipulator, end_effector
 from .simulation.trajectory import Trajectory
-from .simulation.friction import JointFriction
+from .stability.friction import JointFriction
 from .simulation.run import Simulation, simulate
 from .simulation.ensemble import Ensemble, simulate_ensemble
 from .simulation.ensemble_runs import Perturbation

@@ -29,9 +29,10 @@ if TYPE_CHECKING:
     from .manipulator import Manipulator
     from .planning.plans import Plan
     from .planning.targets import Target
-    from .simulation.friction import JointFriction
+    from .stability.friction import JointFriction
     from .simulation.holds import Hold
     from .simulation.run import Simulation
+    from .simulation.uncertainty import Uncertainty
     from .simulation.trajectory import Trajectory
 
 ROBOTS = ("paper", "free")
@@ -101,6 +102,13 @@ _UNCERTAINTY = Ranged(float, 0, words={"default": 1.0, "none": 0.0})
 
 #: How long a scheduler may take to answer (s).
 SCHEDULER_TIMEOUT = 10.0
+
+
+def _uncertainty(scale: float) -> Uncertainty | None:
+    """The default uncertainty at ``scale`` times its ranges; None at 0."""
+    from .simulation.uncertainty import Uncertainty
+
+    return Uncertainty().scaled(scale) if scale > 0 else None
 
 
 def _client(address: str) -> Client:
@@ -253,7 +261,7 @@ def _plan(args: argparse.Namespace) -> int:
     began = time.perf_counter()
     result = plan(atlas, _target(args.start), goals, robot, max_lambda=args.max_lambda, dc=tuple(args.dc), cost=args.cost,
                   transient=args.transient, nodes=args.nodes, neighbours=args.neighbours, hold=args.hold, max_rounds=args.max_rounds,
-                  dynamic=args.dynamic, runs=args.runs, budget=args.budget, progress=not args.quiet)
+                  dynamic=args.dynamic, runs=args.runs, budget=args.budget, progress=not args.quiet, uncertainty=_uncertainty(args.uncertainty))
     took = time.perf_counter() - began
     graph = result.graph
     assert graph is not None  # a plan just made has its search graph
@@ -333,11 +341,10 @@ def _ensemble(args: argparse.Namespace, model: LumpedModel, start: Configuration
     the same friction between the links as the single run, over the model's uncertainty
     at the scale asked for."""
     from .planning.dynamic_legs import MODE_SHARE, NEAR, verdict
-    from .simulation.uncertainty import Uncertainty
 
     label, t0, t1, goal = holds[-1]
     assert goal is not None  # the final hold, a plan's or the experiment's, has its configuration
-    uncertainty = Uncertainty().scaled(args.uncertainty) if args.uncertainty > 0 else None
+    uncertainty = _uncertainty(args.uncertainty)
     v = verdict(model, start, traj, goal, (t0, t1), args.runs, friction=friction, uncertainty=uncertainty, client=client)
     over = "the nominal model" if uncertainty is None else f"the model's uncertainty at {args.uncertainty:g} times the default"
     print(f"ensemble of {v.runs} perturbed runs over {over} ({v.links} links nominal): {v.success:.0%} settle in the {label} "
@@ -361,7 +368,7 @@ def _robustness(args: argparse.Namespace, model: LumpedModel, start: Configurati
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from .simulation.friction import JointFriction
+    from .stability.friction import JointFriction
     from .simulation.holds import plan_holds
     from .simulation.run import simulate
 
@@ -471,6 +478,8 @@ def _plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     pl.add_argument("--dynamic", action="store_true", help="reach goals beyond a fold by dynamic legs judged by ensembles of simulations (an atlas of 20 links or more, or one converged per point)")
     pl.add_argument("--runs", type=_RUNS, default=20, help="simulations in each ensemble that judges a dynamic leg")
     pl.add_argument("--budget", type=_POSITIVE, default=40_000.0, help="simulated seconds the search for each dynamic leg may spend")
+    pl.add_argument("--uncertainty", type=_UNCERTAINTY, default=1.0, metavar="SCALE",
+                    help="the model's uncertainty a dynamic leg's last ensemble draws from: 'default' (the default), 'none' or a multiple of the default's ranges")
     pl.add_argument("--quiet", action="store_true", help="no progress bar")
     pl.add_argument("-o", "--output", required=True, help="plan file (JSON)")
     pl.add_argument("--figures", metavar="DIR")

@@ -15,7 +15,7 @@ use crate::simulation::rods::Rods;
 use crate::simulation::simulator::{simulate, Settings};
 use crate::stability::dense::eigenvalues;
 use crate::simulation::steady;
-use crate::simulation::friction::JointFriction;
+use crate::stability::lumped::friction::JointFriction;
 use crate::stability::sweep::{converged_sweep, sweep, Converged, Convergence, Record, CONVERGED_FIELDS};
 use nalgebra::Vector3;
 use numpy::ndarray::{Array2, Array3, ShapeBuilder};
@@ -52,15 +52,17 @@ pub(super) fn friction_of(friction: Option<(f64, f64, f64)>) -> PyResult<JointFr
 impl PyLumpedModel {
     /// `air` is `(density, c_f, c_n)` or `None`; `with_air` linearises about the exact
     /// equilibrium with air instead of the drag-free one; `eigensolver` and `mass` are
-    /// names of `EIGENSOLVERS` and `MASSES`.
+    /// names of `EIGENSOLVERS` and `MASSES`; `friction` is `(damping, coulomb, smoothing)`
+    /// between the links, or `None`.
     #[new]
-    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false, eigensolver="auto", mass="points"))]
+    #[pyo3(signature = (chain, links, stiffness, air=None, with_air=false, eigensolver="auto", mass="points", friction=None))]
     #[allow(clippy::too_many_arguments)]
-    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool, eigensolver: &str, mass: &str) -> PyResult<Self> {
+    fn new(chain: PyRef<'_, PyChain>, links: usize, stiffness: f64, air: Option<(f64, f64, f64)>, with_air: bool, eigensolver: &str, mass: &str, friction: Option<(f64, f64, f64)>) -> PyResult<Self> {
         let air = air.map(|(d, f, n)| Air::new(d, f, n)).transpose().map_err(to_py)?;
         let model = LumpedModel::new(chain.inner, links, stiffness, air).map_err(to_py)?;
         let lin = if with_air { Linearisation::WithAir } else { Linearisation::DragFree };
-        Ok(PyLumpedModel { inner: model.linearised_about(lin).solved_by(named(eigensolver)?).with_masses(named(mass)?) })
+        let model = model.linearised_about(lin).solved_by(named(eigensolver)?).with_masses(named(mass)?);
+        Ok(PyLumpedModel { inner: model.with_friction(friction_of(friction)?).map_err(to_py)? })
     }
 
     /// The exact equilibrium with air: positions `(N+1, 3)`, stretch tensions, residual.

@@ -22,7 +22,7 @@ use crate::stability::lumped::equilibrium::PAPER_STIFFNESS;
 use crate::names::Named;
 use crate::kinematics::shape::FixedEnd;
 use crate::simulation::simulator::LinkModel;
-use crate::simulation::friction::DEFAULT_SMOOTHING;
+use crate::stability::lumped::friction::DEFAULT_SMOOTHING;
 use crate::stability::eigensolver::{Eigensolver, STRUCTURED_FROM_LINKS};
 use crate::stability::sweep::{Record, CONVERGED_FIELDS};
 use convert::{drive_of, rows3_array};

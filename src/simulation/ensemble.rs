@@ -10,7 +10,7 @@
 use crate::stability::lumped::model::LumpedModel;
 use crate::error::{check_count, Error, Result};
 use crate::simulation::drive::{Drive, Offsets};
-use crate::simulation::friction::JointFriction;
+use crate::stability::lumped::friction::JointFriction;
 use crate::simulation::simulator::{simulate, Run, Settings};
 use nalgebra::Vector3;
 use rayon::prelude::*;

@@ -9,7 +9,7 @@
 //! load of a rod act at its middle and so fall half on each end. The air force is the
 //! project's model of a link (drag and lift) at the airspeed of the rod's middle; friction
 //! between the rods, where there is any, acts as forces on the nodes
-//! ([`crate::simulation::friction`]).
+//! ([`crate::stability::lumped::friction`]).
 //!
 //! The link lengths are holonomic constraints `phi_j = (|x_j - x_{j-1}|^2 - l0^2) / 2 = 0`
 //! with multipliers `lambda_j` (the tension over the length). At every evaluation the
@@ -27,7 +27,7 @@ use crate::stability::lumped::air::{air_drag, Air};
 use crate::stability::lumped::model::LumpedModel;
 use crate::error::{Error, Result};
 use crate::simulation::drive::TopMotion;
-use crate::simulation::friction::{JointFriction, Joints};
+use crate::stability::lumped::friction::{JointFriction, Joints};
 use nalgebra::Vector3;
 
 /// Sub- and super-diagonals of the saddle-point system ordered node by node.

@@ -68,14 +68,15 @@ impl Eigensolver {
         }
     }
 
-    /// `lambda_max` of the Jacobian `jac` of a model of `links` links. Below
+    /// `lambda_max` of the Jacobian `jac` of a model of `links` links (by the dense
+    /// eigenvalues where the Jacobian has friction between links). Below
     /// [`DENSE_EDGE_BELOW`] links [`Eigensolver::Auto`] tries the structured run at the
     /// origin first where the configuration is statically unstable (as most unstable ones
     /// are; that run then settles them), and leaves the rest to the dense eigenvalues,
     /// faster there than the structured search of the spectrum's upper edge.
     pub fn lambda_max(self, links: usize, jac: &JacobianBlocks) -> Result<f64> {
         let options = SearchOptions::default();
-        if !self.structured(links) {
+        if !self.structured(links) || jac.friction.is_some() {
             return lambda_max(&jac.dense());
         }
         if self == Eigensolver::Auto && links < DENSE_EDGE_BELOW {
@@ -92,7 +93,7 @@ impl Eigensolver {
     /// `lambda_max`, the slowest mode and, for a velocity `v` of the nodes (`3 n`
     /// entries), the lag, all by the same method.
     pub fn modes(self, links: usize, jac: &JacobianBlocks, v: Option<&[f64]>) -> Result<Modes> {
-        if self.structured(links) {
+        if self.structured(links) && jac.friction.is_none() {
             let options = SearchOptions::default();
             let lag = v.map(|v| structured::lag(jac, v)).transpose()?.flatten();
             let rightmost = structured::lambda_max(jac, &options)?;

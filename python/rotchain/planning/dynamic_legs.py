@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from dask.distributed import Client
 
     from ..kinematics.chain import Chain
-    from ..simulation.friction import JointFriction
+    from ..stability.friction import JointFriction
     from ..simulation.uncertainty import Uncertainty
     from ..stability.atlas import Atlas
 
@@ -189,11 +189,27 @@ def window_frames(chain: Chain, run: EnsembleRun, target: Configuration, window:
     return None if run.taut is not None or not inside.any() else goal_frames(chain, planar_modes(sim.positions[inside]), target, NEAR)
 
 
-def judge(model: LumpedModel, leg: DynamicLeg, robot: Manipulator, hold: float, runs: int, seed: int = 0, threads: int | None = None) -> Verdict:
-    """The ensemble's verdict on ``leg`` over its final hold."""
+def judge(model: LumpedModel, leg: DynamicLeg, robot: Manipulator, hold: float, runs: int, seed: int = 0, threads: int | None = None,
+          uncertainty: Uncertainty | None = None) -> Verdict:
+    """The ensemble's verdict on ``leg`` over its final hold, each run drawing its model
+    from ``uncertainty`` if given."""
     traj = leg_trajectory(robot, leg.controls, hold, leg.pace)
     end = float(traj["t"][-1])
-    return verdict(model, leg.launch, traj, leg.goal, (end - hold, end), runs, seed, threads)
+    return verdict(model, leg.launch, traj, leg.goal, (end - hold, end), runs, seed, threads, uncertainty=uncertainty)
+
+
+def holds_stably(model: LumpedModel, goal: Sequence[float], uncertainty: Uncertainty | None, links: int = 40) -> bool:
+    """Whether ``model`` at ``links`` links holds ``goal`` stably without friction between
+    its links and, under ``uncertainty``, with the largest it draws. Joint damping first
+    damps a whirl and then, past a bound that depends on the configuration, makes it
+    unstable (the findings page), so a goal must hold at both ends of the range."""
+    coarse = model.with_links(links)
+    if coarse.lambda_max(*goal) > 1e-6:
+        return False
+    if uncertainty is None or (uncertainty.bending_damping == 0 and uncertainty.coulomb == 0):
+        return True
+    rough = {**coarse.to_metadata(), "friction": list(uncertainty.largest_friction(links, model.chain.length).values())}
+    return bool(LumpedModel.from_metadata(rough).lambda_max(*goal) <= 1e-6)
 
 
 def _slack(atlas: Atlas, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:

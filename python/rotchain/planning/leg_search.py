@@ -18,7 +18,7 @@ simulated seconds, the search's real cost, not in legs.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -34,6 +34,7 @@ from . import dynamic_legs as dyn
 
 if TYPE_CHECKING:
     from ..kinematics.chain import Chain
+    from ..simulation.uncertainty import Uncertainty
     from ..stability.atlas import Atlas
 
 #: Legs probed first, by one perturbed run each: the first few of the candidates from
@@ -129,9 +130,10 @@ GOAL_SCALE = np.array([1.5e-3, 1.0, 8e-3])
 VIA_SCALE = np.array([3e-3, 1.5, 5e-3])
 
 
-def admissible(model: LumpedModel, robot: Manipulator, mode: tuple[str, int], leg: dyn.DynamicLeg) -> bool:
-    """Whether ``leg`` is worth simulating: a goal of the goal's mode, stable, with slack
-    for the perturbed controls, and every control on the way feasible."""
+def admissible(model: LumpedModel, robot: Manipulator, mode: tuple[str, int], leg: dyn.DynamicLeg, stable: Callable[[dyn.Point], bool]) -> bool:
+    """Whether ``leg`` is worth simulating: a goal of the goal's mode, stable (and
+    ``stable``), with slack for the perturbed controls, and every control on the way
+    feasible."""
     chain = model.chain
     q = chain.configuration(*leg.goal)
     if getattr(q, mode[0]) != mode[1] or chain.length - np.hypot(q.r, q.h) < 2 * dyn.PERTURBATION.controls:
@@ -139,7 +141,25 @@ def admissible(model: LumpedModel, robot: Manipulator, mode: tuple[str, int], le
     end = np.asarray(leg.controls[-1])
     if not (np.isclose(abs(end[0]), abs(q.r)) and dyn.feasible_path(robot, [np.asarray(c) for c in leg.controls])):
         return False
-    return bool(model.lambda_max(*leg.goal) <= 1e-6)
+    return bool(model.lambda_max(*leg.goal) <= 1e-6) and stable(leg.goal)
+
+
+class StableGoals:
+    """Which goals hold stably with and without the largest friction of an uncertainty
+    (:func:`~rotchain.planning.dynamic_legs.holds_stably`), each goal judged once; without
+    an uncertainty, every goal the atlas holds stable."""
+
+    def __init__(self, model: LumpedModel, uncertainty: Uncertainty | None, links: int) -> None:
+        self.model, self.uncertainty, self.links = model, uncertainty, links
+        self.known: dict[dyn.Point, bool] = {}
+
+    def __call__(self, goal: dyn.Point) -> bool:
+        goal = tuple(float(v) for v in goal)  # type: ignore[assignment]
+        if self.uncertainty is None:
+            return True
+        if goal not in self.known:
+            self.known[goal] = dyn.holds_stably(self.model, goal, self.uncertainty, self.links)
+        return self.known[goal]
 
 
 def child(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, int], step: float, rng: np.random.Generator) -> dyn.DynamicLeg | None:
@@ -166,13 +186,14 @@ def child(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, i
 
 def search(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], mode: tuple[str, int],
            hold: float = 5.0, runs: int = 20, links: Sequence[int] = (20, 40), budget: float = 20_000.0, seed: int = 0, threads: int | None = None,
-           skip: Sequence[dyn.Point] = (), progress: bool = False) -> tuple[dyn.DynamicLeg | None, Budget]:
+           skip: Sequence[dyn.Point] = (), progress: bool = False, uncertainty: Uncertainty | None = None) -> tuple[dyn.DynamicLeg | None, Budget]:
     """A dynamic leg from a launch in ``reach`` (less those in ``skip``) to a stable
     configuration of ``mode`` (``("lobes", k)`` or ``("crossings", k)``) near the goals
     in ``mask``, that passes the full ensembles of ``runs`` runs at ``links[0]`` links and
-    again at ``links[1]``, found within ``budget`` simulated seconds (with a progress bar
-    when ``progress``). Returns the leg (None when none was found) and the budget's
-    account."""
+    again at ``links[1]``, the last with each run drawing its model from ``uncertainty``
+    (its goal stable with and without that uncertainty's largest friction), found within
+    ``budget`` simulated seconds (with a progress bar when ``progress``). Returns the leg
+    (None when none was found) and the budget's account."""
     from tqdm.auto import tqdm
 
     if not (np.isfinite(budget) and budget >= 0):
@@ -180,16 +201,31 @@ def search(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[
     screened = model.with_links(links[0])
     with tqdm(total=round(budget), unit="sim s", desc="dynamic legs", disable=not progress) as bar:
         account = Budget(float(budget), bar=bar)
-        return _search(atlas, model, screened, robot, reach, mask, mode, hold, runs, links, checked_seed(seed), threads, skip, account)
+        judging = Judging(runs, tuple(links), checked_seed(seed), threads, uncertainty, StableGoals(model, uncertainty, links[-1]))
+        return _search(atlas, model, screened, robot, reach, mask, mode, hold, judging, skip, account)
+
+
+@dataclass(frozen=True)
+class Judging:
+    """How the search judges its legs: the full ensembles' runs and links, the seed and
+    threads, the uncertainty of the last ensemble, and which goals hold stably."""
+
+    runs: int
+    links: tuple[int, ...]
+    seed: int
+    threads: int | None
+    uncertainty: Uncertainty | None
+    stable: StableGoals
 
 
 def _search(atlas: Atlas, model: LumpedModel, screened: LumpedModel, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_],
-            mode: tuple[str, int], hold: float, runs: int, links: Sequence[int], seed: int, threads: int | None, skip: Sequence[dyn.Point],
-            account: Budget) -> tuple[dyn.DynamicLeg | None, Budget]:
+            mode: tuple[str, int], hold: float, judging: Judging, skip: Sequence[dyn.Point], account: Budget) -> tuple[dyn.DynamicLeg | None, Budget]:
     """:func:`search`'s loop: the atlas's seeds first, then generations around the
     best-scored legs."""
+    seed, threads = judging.seed, judging.threads
     rng = np.random.default_rng(seed)
     legs = _envelope_legs(atlas, screened, robot, reach, mask, mode, skip) + dyn.candidates(atlas, robot, reach, mask, skip)
+    legs = [leg for leg in legs if judging.stable(leg.goal)]
     probed = _probe(screened, robot, _seeds(legs), hold, seed, threads, account)
     seeds = [s.leg for s in sorted(probed, key=lambda s: -s.score)[:SCREENED]]
     pool: list[Scored] = []
@@ -205,14 +241,14 @@ def _search(atlas: Atlas, model: LumpedModel, screened: LumpedModel, robot: Mani
         else:
             parents = _parents(pool)
             drawn = (child(atlas, parents[i % len(parents)].leg, model.chain, mode, step, rng) for i in range(CHILDREN))
-            batch = [leg for leg in drawn if leg is not None and admissible(screened, robot, mode, leg)]
+            batch = [leg for leg in drawn if leg is not None and admissible(screened, robot, mode, leg, judging.stable)]
         for leg in batch:
             if not account.left():
                 break
             scored = screen(screened, leg, robot, hold, seed, threads, account)
             account.score(scored.score)
             pool.append(scored)
-            if scored.settled and _confirmed(model, leg, robot, hold, runs, links, seed, threads, account):
+            if scored.settled and _confirmed(model, leg, robot, hold, judging, account):
                 return leg, account
         step = STEP if account.best > best else max(FINEST, SHRINK * step)
     return None, account
@@ -307,14 +343,14 @@ def _seeds(candidates: list[dyn.DynamicLeg]) -> list[dyn.DynamicLeg]:
     return seeds
 
 
-def _confirmed(model: LumpedModel, leg: dyn.DynamicLeg, robot: Manipulator, hold: float, runs: int, links: Sequence[int], seed: int,
-               threads: int | None, account: Budget) -> bool:
-    """Whether ``leg`` passes the full ensembles at every number of ``links`` in turn; its
-    verdicts are kept on it."""
+def _confirmed(model: LumpedModel, leg: dyn.DynamicLeg, robot: Manipulator, hold: float, judging: Judging, account: Budget) -> bool:
+    """Whether ``leg`` passes the full ensembles at every number of links in turn, the last
+    over the model's uncertainty; its verdicts are kept on it."""
     duration = float(dyn.leg_trajectory(robot, leg.controls, hold, leg.pace)["t"][-1])
-    for n in links:
-        account.charge(duration, runs)
-        verdict = dyn.judge(model.with_links(n), leg, robot, hold, runs, seed, threads)
+    for k, n in enumerate(judging.links):
+        account.charge(duration, judging.runs)
+        last = k == len(judging.links) - 1
+        verdict = dyn.judge(model.with_links(n), leg, robot, hold, judging.runs, judging.seed, judging.threads, judging.uncertainty if last else None)
         leg.verdicts.append(verdict)
         if not verdict.passed:
             return False

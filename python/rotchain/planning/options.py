@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, TypedDict
 import numpy as np
 
 from .._checks import count, seed as checked_seed, thread_count
+from ..simulation.uncertainty import Uncertainty
 
 if TYPE_CHECKING:
     from ..stability.atlas import Atlas
@@ -55,9 +56,11 @@ class DynamicSearch(TypedDict):
     links: tuple[int, ...]
     budget: float
     progress: bool
+    uncertainty: Uncertainty | None
 
 
-def dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: float, dynamic_links: Sequence[int], progress: bool) -> DynamicSearch:
+def dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: float, dynamic_links: Sequence[int], progress: bool,
+                   uncertainty: Uncertainty | None = None) -> DynamicSearch:
     """The checked options of the search for dynamic legs."""
     runs = count("runs", runs, 1)
     budget = float(budget)
@@ -71,4 +74,6 @@ def dynamic_search(atlas: Atlas, dynamic: bool, runs: int, budget: float, dynami
     # wherever it says so; one at fixed links needs 20 of them.
     if dynamic and atlas.links is None and int(atlas.metadata["links"]) < 20:
         raise ValueError(f"dynamic planning needs an atlas of at least 20 links, not {atlas.metadata['links']}: fewer misjudge the stability at small Tbar and c, where the modes change")
-    return {"runs": runs, "links": links, "budget": budget, "progress": bool(progress)}
+    if uncertainty is not None and not isinstance(uncertainty, Uncertainty):
+        raise ValueError(f"uncertainty = {uncertainty!r} must be a rotchain.Uncertainty or None")
+    return {"runs": runs, "links": links, "budget": budget, "progress": bool(progress), "uncertainty": uncertainty}

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..manipulator import Manipulator
+from ..simulation.uncertainty import Uncertainty
 from ..stability.lumped_model import LumpedModel, ModelMetadata
 from . import dynamic_legs as dyn
 from . import leg_search
@@ -51,7 +52,8 @@ LAUNCH_ATTEMPTS = 4
 def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipulator, model: LumpedModel | None = None, max_lambda: float = 1.0,
          dc: Sequence[float] = (0.1, 0.5), cost: str = "time", transient: float = 2e-3, nodes: int = 3000, neighbours: int = 30, hold: float = 5.0,
          seed: int = 0, max_rounds: int = 100, threads: int | None = None, dynamic: bool = False, runs: int = 20,
-         dynamic_links: Sequence[int] = (20, 40), budget: float = 40_000.0, progress: bool = False) -> Plan:
+         dynamic_links: Sequence[int] = (20, 40), budget: float = 40_000.0, progress: bool = False,
+         uncertainty: Uncertainty | None = Uncertainty()) -> Plan:
     """Plans a manipulation from ``start`` to ``goal`` over ``atlas`` for ``robot`` (a
     :class:`~rotchain.Manipulator`).
 
@@ -80,7 +82,9 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     ``dynamic``: then the plan leads the chain quasi-statically to a launch near the
     straight chain and on by a dynamic leg (:mod:`rotchain.planning.dynamic_legs`) that an ensemble of
     ``runs`` rod simulations at ``dynamic_links[0]`` links, and again at
-    ``dynamic_links[1]``, shows settling in the goal, searched in the continuous controls
+    ``dynamic_links[1]`` with each run drawing its model from ``uncertainty`` (the
+    default's ranges; None: the nominal model), shows settling in the goal (a goal stable
+    with and without that uncertainty's largest friction), searched in the continuous controls
     (:mod:`rotchain.planning.leg_search`) within ``budget`` simulated seconds, with a progress bar
     when ``progress``.
     Dynamic planning needs an atlas of at least 20 links: fewer misjudge the small ``Tbar``
@@ -94,7 +98,7 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     # needed; the plan's own model (its trajectory, its record) has the most links.
     per_point = None if model is not None or atlas.links is None else atlas.links.ravel()
     model = LumpedModel.from_metadata(atlas.metadata, atlas.links) if model is None else model
-    search = dynamic_search(atlas, dynamic, runs, budget, dynamic_links, progress)
+    search = dynamic_search(atlas, dynamic, runs, budget, dynamic_links, progress, uncertainty)
     planning = _Planning(atlas, robot, model, per_point, options, search if dynamic else None, model.to_metadata(), atlas.stable & atlas.feasible(robot))
     return _segment(planning, start, goals)
 
@@ -161,7 +165,8 @@ def _via_dynamic_leg(p: _Planning, start: Target, goals: list[Target], k: int, r
     # goes on with what is left of the budget.
     for _ in range(LAUNCH_ATTEMPTS):
         leg, account = leg_search.search(p.atlas, p.model, p.robot, reach, mask, mode, hold=options.hold, seed=options.seed, threads=options.threads, skip=skip,
-                                         runs=search["runs"], links=search["links"], budget=max(0.0, search["budget"] - spent), progress=search["progress"])
+                                         runs=search["runs"], links=search["links"], budget=max(0.0, search["budget"] - spent), progress=search["progress"],
+                                         uncertainty=search["uncertainty"])
         spent, legs, best = spent + account.spent, legs + account.legs, max(best, account.best)
         if leg is None:
             return Plan.failed(f"goal {k + 1} {cut}, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) settled there in "

@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from dask.distributed import Client
 
     from ..kinematics.configuration import Configuration
-    from ..simulation.friction import JointFriction
+    from ..stability.friction import JointFriction
     from ..simulation.trajectory import Trajectory
     from ..stability.lumped_model import LumpedModel
 

@@ -2,7 +2,6 @@
 
 - :mod:`.trajectory`: the robot's timed controls, as one checked table
 - :mod:`.run`: one simulated run
-- :mod:`.friction`: the friction between neighbouring links
 - :mod:`.ensemble`: ensembles of perturbed runs, judged window by window
 - :mod:`.start_and_drive`: a run's start state and the robot's drive as sample columns
 - :mod:`.holds`: the spans a run holds its controls still, and what the chain did there

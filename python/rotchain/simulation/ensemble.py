@@ -18,7 +18,7 @@ from ..manipulator import Manipulator
 from ..stability.lumped_model import LumpedModel
 from .ensemble_cluster import run_on_cluster
 from .ensemble_runs import EnsembleJob, Perturbation
-from .friction import JointFriction, acting
+from ..stability.friction import JointFriction, acting
 from .planar_modes import THRESHOLD, planar_modes, steady_distance
 from .run import LINK_MODELS, Simulation, Taut, _check_robot, _simulation
 from .start_and_drive import start_state
@@ -165,8 +165,8 @@ def simulate_ensemble(
     reports the fraction of samples in each mode (counted as :func:`~rotchain.simulate` does) and
     the median distance to the nearest steady configuration of its own chain with the
     robot's controls at the window's end. Only the samples inside the windows are kept, and
-    returned with ``frames=True``. ``friction`` (a :class:`~rotchain.JointFriction`) acts
-    between the links of every run.
+    returned with ``frames=True``. ``friction`` (a :class:`~rotchain.JointFriction`; by
+    default the model's) acts between the links of every run.
 
     >>> import rotchain
     >>> chain = rotchain.Chain()
@@ -203,7 +203,7 @@ def _job(model: LumpedModel, start: Configuration | Sequence[float], trajectory:
     point = (start.Lbar, start.Tbar, start.c) if isinstance(start, Configuration) else tuple(float(v) for v in start)
     # The nominal start is checked here, so that a bad one fails before any run.
     start_state(model, point, trajectory, link_model)
-    return EnsembleJob(model.to_metadata(), point, trajectory, duration, acting(friction), uncertainty, perturb, checked_seed(seed),  # type: ignore[arg-type]
+    return EnsembleJob(model.to_metadata(), point, trajectory, duration, acting(model.friction if friction is None else friction), uncertainty, perturb, checked_seed(seed),  # type: ignore[arg-type]
                        _windows(windows, duration), positive("output_dt", output_dt), link_model, float(rtol), float(atol))
 
 

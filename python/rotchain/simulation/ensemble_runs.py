@@ -15,7 +15,7 @@ from .. import _core
 from .._checks import non_negative
 from ..kinematics.configuration import Configuration
 from ..stability.lumped_model import LumpedModel, ModelMetadata
-from .friction import JointFriction, core_values
+from ..stability.friction import JointFriction, core_values
 from .start_and_drive import drive_columns, start_state
 from .trajectory import Trajectory
 from .uncertainty import ModelDraw, Uncertainty

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _core
 from ..kinematics.configuration import Configuration
 from ..stability.lumped_model import LumpedModel
-from .friction import JointFriction, acting
+from ..stability.friction import JointFriction, acting
 from .start_and_drive import drive_columns, start_state
 from .trajectory import Trajectory
 
@@ -230,7 +230,7 @@ def mjcf(
         rows = [f'<key name="start" time="0" qpos="{fmt(qpos)}" qvel="{fmt(qvel)}" mpos="{fmt(tops[0])}"/>']
         rows += [f'<key time="{float(t)!r}" mpos="{fmt(p)}"/>' for t, p in zip(times[1:], tops[1:])]
         keys = f"<keyframe>{''.join(rows)}</keyframe>"
-    xml = _xml(model, float(timestep), fluid=True, keys=keys, friction=acting(friction))
+    xml = _xml(model, float(timestep), fluid=True, keys=keys, friction=acting(model.friction if friction is None else friction))
     if path is not None:
         with open(path, "w") as fh:
             fh.write(xml)
@@ -253,7 +253,7 @@ def run(
     dt = TIMESTEP if timestep is None else float(timestep)
     if not (np.isfinite(dt) and 0 < dt <= 0.01):
         raise ValueError(f"dt = {dt} is outside its allowed range (0, 0.01] for MuJoCo")
-    m = mujoco.MjModel.from_xml_string(_xml(model, dt, fluid=False, driven=True, friction=acting(friction)))
+    m = mujoco.MjModel.from_xml_string(_xml(model, dt, fluid=False, driven=True, friction=acting(model.friction if friction is None else friction)))
     start = joint_state(np.asarray(x0), np.asarray(v0))
     steps = int(np.ceil(duration / dt - 1e-9))
     every = max(1, int(round(output_dt / dt)))

@@ -17,7 +17,7 @@ from .._checks import choice, positive
 from ..kinematics.configuration import Configuration
 from ..manipulator import Manipulator
 from ..stability.lumped_model import LumpedModel
-from .friction import JointFriction, acting, core_values, record
+from ..stability.friction import JointFriction, acting, core_values, record
 from .planar_modes import planar_modes
 from .start_and_drive import drive_columns, start_state
 from .trajectory import Trajectory
@@ -256,8 +256,8 @@ def simulate(
     the fixed step ``dt``, by default a quarter of its stability limit). ``engine="mujoco"``
     runs the rods in MuJoCo instead (:mod:`rotchain.simulation.mujoco_engine`, the ``mujoco`` extra).
     With a ``robot``, a trajectory that leaves its feasible controls is refused. With
-    ``friction`` (a :class:`~rotchain.JointFriction`), the joints between the links resist
-    their relative turning, in every engine. Rods pulled taut stop there, with a ``RuntimeWarning`` and the stop in
+    ``friction`` (a :class:`~rotchain.JointFriction`; by default the model's), the joints
+    between the links resist their relative turning, in every engine. Rods pulled taut stop there, with a ``RuntimeWarning`` and the stop in
     :attr:`Simulation.taut`.
 
     >>> import rotchain
@@ -275,7 +275,7 @@ def simulate(
     drive = drive_columns(trajectory)
     duration = float(drive[0][-1]) if duration is None else positive("duration", duration)
     x0, v0 = start_state(model, start, trajectory, link_model)
-    friction = acting(friction)
+    friction = acting(model.friction if friction is None else friction)
     out = _run(model, x0, v0, drive, duration, positive("output_dt", output_dt), link_model, engine, dt, rtol, atol, friction)
     sim = _simulation(model, out, trajectory, link_model, engine, friction=friction)
     if sim.taut is not None:

@@ -14,7 +14,7 @@ import numpy as np
 from .._checks import count, non_negative
 from ..kinematics.configuration import Configuration
 from ..stability.lumped_model import LumpedModel
-from .friction import JointFriction
+from ..stability.friction import JointFriction
 from .trajectory import Trajectory
 
 #: The uncertainty's sources, each varied alone by :meth:`Uncertainty.alone`.
@@ -23,10 +23,10 @@ SOURCES = ("c_n", "c_f", "air_density", "friction", "density", "length", "links"
 #: The factor ranges among the fields: ``(low, high)``, drawn log-uniformly.
 _FACTORS = ("c_n", "c_f", "air_density", "density", "length")
 
-#: The largest joint damping by default (N m s/rad): see :class:`Uncertainty`.
-DAMPING_MAX = 1e-5
+#: The largest bending damping by default (N m^2 s/rad): see :class:`Uncertainty`.
+BENDING_DAMPING_MAX = 6e-8
 #: The largest Coulomb torque at a joint by default (N m): see :class:`Uncertainty`.
-COULOMB_MAX = 1e-7
+COULOMB_MAX = 1.6e-8
 
 
 def _factor_range(name: str, value: Any) -> tuple[float, float]:
@@ -58,18 +58,21 @@ class Uncertainty:
         Factor on the air's density: 0.84 to 1.02. The model's 1.225 kg/m^3 is sea level
         at 15 C; a laboratory between 10 and 30 C, from sea level to 1000 m, holds air from
         1.03 to 1.25 kg/m^3.
-    damping : float
-        Largest joint damping (N m s/rad), drawn uniformly from 0: 1e-5. At it the kicked
-        chain of the simulation page's friction test loses its swing's energy at 0.14 1/s
-        (by half in 5 s), far faster than a light chain's swing in air dies out, so no
-        real chain's joints damp more.
+    bending_damping : float
+        Largest bending damping ``eta`` (N m^2 s/rad), drawn uniformly from 0: 6e-8. A run
+        of ``N`` links of length ``l`` has the joint damping ``eta / l``, the same chain
+        at any link count (the torque a joint passes on is ``eta`` times the rate of the
+        bend it spans). Joint damping damps a whirl's small motions at first and then
+        makes it unstable, as internal damping does a rotor above its critical speed
+        (the findings page). The paper's chain held its second mode at [F] on the robot,
+        so its joints damp less than what makes [F] unstable, 8.7e-8 at 80 rod links;
+        the default keeps below that with the Coulomb torque's share (below) added.
     coulomb : float
-        Largest Coulomb torque at a joint (N m), drawn uniformly from 0: 1e-7. Below its
-        smoothing speed (0.01 rad/s) the torque acts as a damping ``coulomb / 0.01``, so
-        this is the damping's largest value again, where the rods' explicit steps keep
-        their length; each tenfold more Coulomb torque costs about ten times the steps. A
-        rough chain's joints may hold more (dry friction of 0.2 at the chain's weight,
-        0.27 N, on a 0.2 mm pin is 1e-5 N m): give it, at that cost.
+        Largest Coulomb torque at a joint (N m), drawn uniformly from 0: 1.6e-8. Below
+        its smoothing speed (0.01 rad/s) it acts on a whirl's small motions as a damping
+        ``coulomb / 0.01``, and so the same bound holds it: at 40 links it adds 2e-8 N m^2
+        s/rad at most. Where the links slip it is the larger force: each tenfold more
+        Coulomb torque costs the rods' explicit steps about tenfold.
     density, length : tuple of float
         Factors on the chain's linear density and length: 0.98 to 1.02, what weighing and
         measuring a chain of half a metre by hand leaves. The robot's radius and height
@@ -82,7 +85,7 @@ class Uncertainty:
     :meth:`scaled` widens or narrows every range, :meth:`alone` keeps one source.
 
     >>> u = Uncertainty()
-    >>> u.scaled(2.0).c_n, u.scaled(0.0).damping, u.alone("length").c_n
+    >>> u.scaled(2.0).c_n, u.scaled(0.0).bending_damping, u.alone("length").c_n
     ((0.25, 4.0), 0.0, (1.0, 1.0))
     >>> Uncertainty(c_n=(2.0, 0.5))
     Traceback (most recent call last):
@@ -93,7 +96,7 @@ class Uncertainty:
     c_n: tuple[float, float] = (0.5, 2.0)
     c_f: tuple[float, float] = (0.5, 2.0)
     air_density: tuple[float, float] = (0.84, 1.02)
-    damping: float = DAMPING_MAX
+    bending_damping: float = BENDING_DAMPING_MAX
     coulomb: float = COULOMB_MAX
     density: tuple[float, float] = (0.98, 1.02)
     length: tuple[float, float] = (0.98, 1.02)
@@ -102,7 +105,7 @@ class Uncertainty:
     def __post_init__(self) -> None:
         for name in _FACTORS:
             object.__setattr__(self, name, _factor_range(name, getattr(self, name)))
-        for name in ("damping", "coulomb"):
+        for name in ("bending_damping", "coulomb"):
             object.__setattr__(self, name, non_negative(name, getattr(self, name)))
         object.__setattr__(self, "links", tuple(count("links", n, 2) for n in self.links))
 
@@ -117,15 +120,20 @@ class Uncertainty:
         at ``scale = 0`` no uncertainty, the link count the model's own."""
         scale = non_negative("scale", scale)
         factors = {name: tuple(v**scale for v in getattr(self, name)) for name in _FACTORS}
-        return replace(self, **factors, damping=self.damping * scale, coulomb=self.coulomb * scale, links=self.links if scale > 0 else ())
+        return replace(self, **factors, bending_damping=self.bending_damping * scale, coulomb=self.coulomb * scale, links=self.links if scale > 0 else ())
 
     def alone(self, source: str) -> Uncertainty:
-        """Only ``source`` (one of ``SOURCES``; ``friction`` is the damping and the Coulomb
+        """Only ``source`` (one of ``SOURCES``; ``friction`` is the bending damping and the Coulomb
         torque together) uncertain, as here; the rest at its nominal value."""
         if source not in SOURCES:
             raise ValueError(f"source = {source!r} is not one of {SOURCES}")
-        keep = ("damping", "coulomb") if source == "friction" else (source,)
+        keep = ("bending_damping", "coulomb") if source == "friction" else (source,)
         return replace(Uncertainty.none(), **{name: getattr(self, name) for name in keep})
+
+    def largest_friction(self, links: int, length: float) -> JointFriction:
+        """The largest friction it draws, at the joints of ``links`` links over the length
+        ``length`` (m)."""
+        return JointFriction(damping=self.bending_damping * links / length, coulomb=self.coulomb)
 
     def to_metadata(self) -> dict[str, Any]:
         """The ranges as plain data (JSON-ready)."""
@@ -136,11 +144,12 @@ class Uncertainty:
         alone (so the same on any machine and in any share of the runs)."""
         rng = np.random.default_rng([seed, index])
         factor = {name: math.exp(rng.uniform(*np.log(getattr(self, name)))) for name in _FACTORS}
-        friction = JointFriction(damping=rng.uniform(0.0, self.damping), coulomb=rng.uniform(0.0, self.coulomb))
+        eta, coulomb = rng.uniform(0.0, self.bending_damping), rng.uniform(0.0, self.coulomb)
         links = int(self.links[rng.integers(len(self.links))]) if self.links else model.links
         meta = model.to_metadata()
         chain, air = meta["chain"], meta["air"]
         chain["length"] *= factor["length"]
+        friction = replace(self, bending_damping=eta, coulomb=coulomb).largest_friction(links, chain["length"])
         chain["density"] *= factor["density"]
         if air is not None:
             air["density"] *= factor["air_density"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -13,6 +13,10 @@ from .. import _core
 from .._checks import count
 from ..kinematics.chain import PAPER_STIFFNESS, Chain
 from ..kinematics.configuration import LumpedEquilibrium
+from .friction import JointFriction, acting
+
+if TYPE_CHECKING:
+    from typing_extensions import NotRequired
 
 
 #: Where the Jacobian may be evaluated.
@@ -78,6 +82,7 @@ class ModelMetadata(TypedDict):
     equilibrium: str
     eigensolver: str
     mass: str
+    friction: NotRequired[list[float]]
 
 
 class LumpedModel:
@@ -90,7 +95,11 @@ class LumpedModel:
     Rods converge in ``links`` somewhat sooner where the robot holds the top
     (``docs/stability.md``). The fixed end and the top (held by the robot) do not move. The
     forces are gravity, the springs (``stiffness`` in N/m, per link), the centrifugal and
-    Coriolis forces, and, unless ``air`` is None, the drag and lift of still air.
+    Coriolis forces, unless ``air`` is None the drag and lift of still air, and with a
+    ``friction`` (a :class:`~rotchain.JointFriction`) the joints' resistance to the links'
+    relative turning: none in the steady whirl, but damping the motions about it, in the
+    Jacobian (exactly: it is linear there) and in the model's simulations. With friction
+    :meth:`lambda_max` takes the dense eigenvalues, as the links' spins couple them all.
 
     The Jacobian is evaluated at the drag-free planar equilibrium, as in the paper
     (``equilibrium="drag-free"``), or at the exact equilibrium with air
@@ -137,6 +146,7 @@ class LumpedModel:
         equilibrium: str = "drag-free",
         eigensolver: str = "auto",
         mass: str = "points",
+        friction: JointFriction | None = None,
     ) -> None:
         if equilibrium not in EQUILIBRIA:
             raise ValueError(f"equilibrium = {equilibrium!r} is not one of {EQUILIBRIA}")
@@ -151,15 +161,18 @@ class LumpedModel:
         self.air = air
         self.equilibrium_kind = equilibrium
         self.eigensolver = eigensolver
+        self.friction = acting(friction)
         core_air = None if air is None else (float(air.density), float(air.c_f), float(air.c_n))
+        core_friction = None if self.friction is None else self.friction.values()
         self._core = _core.LumpedModel(
-            chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air", eigensolver, mass
+            chain._core, self.links, self.stiffness, core_air, equilibrium == "with_air", eigensolver, mass, core_friction
         )
 
     def __repr__(self) -> str:
         return (
             f"LumpedModel({self.chain!r}, links={self.links}, stiffness={self.stiffness}, air={self.air!r}, "
-            f"equilibrium={self.equilibrium_kind!r}, eigensolver={self.eigensolver!r}, mass={self.mass!r})"
+            f"equilibrium={self.equilibrium_kind!r}, eigensolver={self.eigensolver!r}, mass={self.mass!r}"
+            + ("" if self.friction is None else f", friction={self.friction!r}") + ")"
         )
 
     def with_links(self, links: int) -> LumpedModel:
@@ -172,7 +185,7 @@ class LumpedModel:
         4000000.0
         """
         links = count("links", links, 2)
-        return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver, self.mass)
+        return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver, self.mass, self.friction)
 
     def to_metadata(self) -> ModelMetadata:
         """The model as plain data (JSON-ready): how an atlas's metadata records the model
@@ -183,7 +196,7 @@ class LumpedModel:
         (20, 'rods', 0.5, 1.17)
         """
         chain, air = self.chain, self.air
-        return {
+        meta: ModelMetadata = {
             "chain": {"length": chain.length, "density": chain.density, "diameter": chain.diameter, "g": chain.g, "fixed_end": chain.fixed_end},
             "air": None if air is None else {"density": air.density, "c_f": air.c_f, "c_n": air.c_n},
             "links": self.links,
@@ -192,6 +205,9 @@ class LumpedModel:
             "eigensolver": self.eigensolver,
             "mass": self.mass,
         }
+        if self.friction is not None:
+            meta["friction"] = list(self.friction.values())
+        return meta
 
     @classmethod
     def from_metadata(cls, metadata: Mapping[str, Any], links: ArrayLike | None = None) -> LumpedModel:
@@ -216,6 +232,7 @@ class LumpedModel:
             equilibrium=metadata.get("equilibrium", "drag-free"),
             eigensolver=metadata.get("eigensolver", "auto"),
             mass=metadata.get("mass", "points"),
+            friction=None if metadata.get("friction") is None else JointFriction(*metadata["friction"]),
         )
         return model if links is None else model.with_links(int(np.max(links)))
 

@@ -9,7 +9,7 @@ mod rod_steps;
 mod springs;
 
 use crate::simulation::drive::Drive;
-use crate::simulation::friction::JointFriction;
+use crate::stability::lumped::friction::JointFriction;
 use crate::stability::lumped::model::LumpedModel;
 use crate::error::{check_open, Error, Result};
 use crate::names::Named;

@@ -1,11 +1,11 @@
 //! The lumped model's point masses on stiff springs, in the inertial frame, and their
 //! integration by velocity Verlet at a fixed step under the springs' stability limit, with
-//! the friction between the links ([`crate::simulation::friction`]) where there is any.
+//! the friction between the links ([`crate::stability::lumped::friction`]) where there is any.
 
 use super::{Recorder, Run, Settings};
 use crate::error::{check_open, Result};
 use crate::simulation::drive::Drive;
-use crate::simulation::friction::{JointFriction, Joints};
+use crate::stability::lumped::friction::{JointFriction, Joints};
 use crate::stability::lumped::air::air_drag;
 use crate::stability::lumped::model::LumpedModel;
 use nalgebra::Vector3;

@@ -28,12 +28,16 @@ pub struct JacobianBlocks {
     pub d_above: Vec<Matrix3<f64>>,
     /// The mass matrix.
     pub masses: Masses,
+    /// The friction between links: the derivative of its node forces in the node
+    /// velocities over the link mass (`3 n x 3 n`, 1/s), added to `D`; dense, since the
+    /// links' spins couple them all, so the dense eigenvalues take a Jacobian that has it.
+    pub friction: Option<Mat<f64>>,
 }
 
 impl JacobianBlocks {
     pub(crate) fn zeros(n: usize, masses: Masses) -> Self {
         let z = |k: usize| vec![Matrix3::zeros(); k];
-        JacobianBlocks { k_diag: z(n), k_below: z(n - 1), k_above: z(n - 1), d: z(n), d_below: z(n - 1), d_above: z(n - 1), masses }
+        JacobianBlocks { k_diag: z(n), k_below: z(n - 1), k_above: z(n - 1), d: z(n), d_below: z(n - 1), d_above: z(n - 1), masses, friction: None }
     }
 
     /// Number of moving nodes `n = N - 1`; the state has `6 n` entries.
@@ -63,6 +67,13 @@ impl JacobianBlocks {
                 put(i - 1, i, &self.k_above[i - 1]);
                 put(i, n + i - 1, &self.d_below[i - 1]);
                 put(i - 1, n + i, &self.d_above[i - 1]);
+            }
+        }
+        if let Some(f) = &self.friction {
+            for r in 0..3 * n {
+                for c in 0..3 * n {
+                    jac[(3 * n + r, 3 * n + c)] += f[(r, c)];
+                }
             }
         }
         if self.masses != Masses::Points {

@@ -13,6 +13,7 @@ use crate::error::{check_open, Error, Result};
 use crate::stability::lumped::air::{air_drag, air_force, Air};
 use crate::stability::lumped::jacobian::JacobianBlocks;
 use crate::stability::eigensolver::Eigensolver;
+use crate::stability::lumped::friction::{JointFriction, Joints};
 use crate::stability::lumped::masses::Masses;
 use crate::stability::lumped::equilibrium::{across, equilibrium, with_top, Equilibrium};
 use crate::kinematics::shape::Point;
@@ -47,6 +48,8 @@ pub struct LumpedModel {
     pub eigensolver: Eigensolver,
     /// How each link's mass sits on the nodes: point masses (the paper's) or rods.
     pub masses: Masses,
+    /// The friction between links (none by default).
+    pub friction: JointFriction,
 }
 
 /// The spring force `T e` of a link `l` with tension `T`, and its derivative
@@ -85,7 +88,7 @@ impl LumpedModel {
     pub fn new(chain: Chain, links: usize, stiffness: f64, air: Option<Air>) -> Result<Self> {
         crate::error::check_count("links", links, 2, crate::stability::lumped::equilibrium::MAX_LINKS)?;
         check_open("stiffness", stiffness, 0.0, f64::INFINITY)?;
-        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree, eigensolver: Eigensolver::Auto, masses: Masses::Points })
+        Ok(LumpedModel { chain, links, stiffness, air, linearisation: Linearisation::DragFree, eigensolver: Eigensolver::Auto, masses: Masses::Points, friction: JointFriction::NONE })
     }
 
     /// The same model, linearised about the given equilibrium.
@@ -96,6 +99,13 @@ impl LumpedModel {
     /// The same model with the link masses distributed as `masses`.
     pub fn with_masses(self, masses: Masses) -> Self {
         LumpedModel { masses, ..self }
+    }
+
+    /// The same model with `friction` between its links: in its Jacobian, linearised about
+    /// the rigid rotation ([`Joints::velocity_jacobian`]), and in its simulations.
+    pub fn with_friction(self, friction: JointFriction) -> Result<Self> {
+        friction.check()?;
+        Ok(LumpedModel { friction, ..self })
     }
 
     /// The same model, computing `lambda_max` with `eigensolver`.
@@ -206,6 +216,10 @@ impl LumpedModel {
         self.add_springs(&mut jac, state, tensions);
         self.add_rotation(&mut jac, omega);
         self.add_air(&mut jac, omega, state);
+        if !self.friction.is_none() {
+            let d = Joints::new(self.links).velocity_jacobian(&self.friction, &state.positions);
+            jac.friction = Some(d * faer::Scale(1.0 / self.mass()));
+        }
         jac
     }
 
@@ -532,6 +546,35 @@ mod tests {
                 for i in 0..links - 1 {
                     assert!((a[i] - b[i] - c[i]).norm() <= 1e-9 * (1.0 + c[i].norm()), "{}: node {}", what("air accelerations"), i + 1);
                 }
+            }
+        }
+    }
+
+    /// The friction's share of the accelerations, in the rotating frame: the joints' forces
+    /// at the nodes' inertial velocities `xdot + omega z x x`, through the mass matrix.
+    fn friction_accelerations(m: &LumpedModel, omega: f64, s: &State) -> Vec<Vector3<f64>> {
+        let v: Vec<Vector3<f64>> = s.positions.iter().zip(&s.velocities).enumerate()
+            .map(|(i, (x, u))| Vector3::new(-omega * x[1], omega * x[0], 0.0) + if i == 0 || i == m.links { Vector3::zeros() } else { *u })
+            .collect();
+        let mut a: Vec<Vector3<f64>> = Joints::new(m.links).forces(&m.friction, &s.positions, &v).unwrap().iter().map(|f| f / m.mass()).collect();
+        m.masses.solve(&mut a);
+        a
+    }
+
+    #[test]
+    fn friction_in_the_jacobian_matches_central_differences_about_the_rigid_rotation() {
+        // About an equilibrium the chain turns rigidly: the friction's Jacobian has only its
+        // velocity part, the positions' part vanishing there.
+        let p = Chain::default().point(17.0, 0.3, 0.4).unwrap();
+        for masses in [Masses::Points, Masses::Rods] {
+            for f in [JointFriction::new(2e-5, 0.0, 0.01).unwrap(), JointFriction::new(1e-5, 2e-5, 1.0).unwrap()] {
+                let m = model(8, None).with_masses(masses).with_friction(f).unwrap();
+                let eq = m.equilibrium(&p).unwrap();
+                let st = State::at_rest(&eq);
+                let omega = m.chain.omega(p.lbar);
+                let (with, without) = (m.jacobian(omega, &st, &eq.tensions()), LumpedModel { friction: JointFriction::NONE, ..m }.jacobian(omega, &st, &eq.tensions()));
+                let an = Mat::from_fn(with.nrows(), with.ncols(), |r, c| with[(r, c)] - without[(r, c)]);
+                compare(&an, &numerical(m.links, &st, 1e-7, |s| friction_accelerations(&m, omega, s)), &format!("friction {f:?}, {masses:?}"));
             }
         }
     }

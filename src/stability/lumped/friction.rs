@@ -15,6 +15,7 @@
 //! frictionless: the end links feel only their one joint.
 
 use crate::error::{Error, Result};
+use faer::Mat;
 use nalgebra::{Matrix3, Vector3};
 
 /// The smoothing speed of the Coulomb torque by default, rad/s: small beside the relative
@@ -56,6 +57,13 @@ impl JointFriction {
     /// Whether the joints are frictionless.
     pub fn is_none(&self) -> bool {
         self.damping == 0.0 && self.coulomb == 0.0
+    }
+
+    /// The viscous friction this one is to first order about a rigid rotation, where the
+    /// relative angular velocities vanish: the smoothed Coulomb torque
+    /// `tau_c dw / sqrt(|dw|^2 + delta^2)` is `(tau_c / delta) dw` there.
+    pub fn linearised(&self) -> JointFriction {
+        JointFriction { damping: self.damping + self.coulomb / self.smoothing, coulomb: 0.0, smoothing: self.smoothing }
     }
 
     /// The torque `-dD/d(dw)` of one joint on its upper link at relative angular velocity
@@ -211,12 +219,8 @@ impl Joints {
     /// the dissipation goes on from there, its steps halved until the dissipation falls
     /// (it is convex, so they always end).
     fn balance(&mut self, f: &JointFriction) -> Result<()> {
-        self.spin.iter_mut().for_each(|s| *s = 0.0);
-        self.linearise(f, true);
-        self.solve();
-        self.spin.copy_from_slice(&self.step);
+        self.viscous_balance(f);
         if f.coulomb == 0.0 {
-            self.linearise(f, false);
             return Ok(());
         }
         let speed = self.perp.iter().map(|p| p.norm()).chain(self.spin.iter().map(|s| s.abs())).fold(f.smoothing, f64::max);
@@ -241,18 +245,63 @@ impl Joints {
         Err(Error::NotConverged(format!("the links' spins under Coulomb friction after {NEWTON_STEPS} Newton steps")))
     }
 
+    /// The spins' balance with the joints' secant stiffnesses, and the torques there: exact
+    /// for viscous friction, the start of Newton's method with a Coulomb part.
+    fn viscous_balance(&mut self, f: &JointFriction) {
+        self.spin.iter_mut().for_each(|s| *s = 0.0);
+        self.linearise(f, true);
+        self.solve();
+        self.spin.copy_from_slice(&self.step);
+        self.linearise(f, false);
+    }
+
     /// The friction's forces on the interior nodes `1..N-1` (index `i - 1`, N) at node
     /// positions `x` and velocities `v` (nodes `0..N`). A torque `tau` on link `j` acts
     /// as `+(tau x e_j) / l` at its upper node and the opposite at its lower one: their
     /// moment is `tau`'s perpendicular part, and its axial part is balanced.
     pub fn forces(&mut self, f: &JointFriction, x: &[Vector3<f64>], v: &[Vector3<f64>]) -> Result<&[Vector3<f64>]> {
-        let n = self.e.len();
         self.force.iter_mut().for_each(|p| *p = Vector3::zeros());
-        if n < 2 {
+        if self.e.len() < 2 {
             return Ok(&self.force);
         }
         self.links(x, v);
         self.balance(f)?;
+        self.node_forces();
+        Ok(&self.force)
+    }
+
+    /// The derivative of the friction's forces on the interior nodes with respect to their
+    /// velocities (N s/m; rows and columns `3 (i - 1) + a` for node `i`, coordinate `a`)
+    /// about a rigid rotation of the chain at node positions `x`. Exact: the linearised
+    /// friction is linear in the velocities, so its columns are its forces at unit
+    /// velocities. Its derivative in the positions vanishes there, since a rigid rotation
+    /// of any shape feels no friction. The spins couple every link, so it is dense.
+    pub fn velocity_jacobian(&mut self, f: &JointFriction, x: &[Vector3<f64>]) -> Mat<f64> {
+        let (n, lin) = (self.e.len(), f.linearised());
+        let mut jac = Mat::<f64>::zeros(3 * (n - 1), 3 * (n - 1));
+        if n < 2 {
+            return jac;
+        }
+        let mut v = vec![Vector3::zeros(); n + 1];
+        for col in 0..3 * (n - 1) {
+            v[col / 3 + 1][col % 3] = 1.0;
+            self.links(x, &v);
+            self.viscous_balance(&lin);
+            self.force.iter_mut().for_each(|p| *p = Vector3::zeros());
+            self.node_forces();
+            for (i, force) in self.force.iter().enumerate() {
+                for a in 0..3 {
+                    jac[(3 * i + a, col)] = force[a];
+                }
+            }
+            v[col / 3 + 1][col % 3] = 0.0;
+        }
+        jac
+    }
+
+    /// Adds the joints' torques, as forces, to the interior nodes.
+    fn node_forces(&mut self) {
+        let n = self.e.len();
         for j in 0..n {
             let below = if j > 0 { self.torque[j - 1] } else { Vector3::zeros() };
             let above = if j + 1 < n { self.torque[j] } else { Vector3::zeros() };
@@ -264,7 +313,6 @@ impl Joints {
                 self.force[j - 1] -= pair;
             }
         }
-        Ok(&self.force)
     }
 }
 
@@ -338,6 +386,39 @@ mod tests {
                 assert!(power <= 0.0, "seed {seed}, {f:?}: power {power} W");
                 assert!((power - dissipated).abs() <= 1e-10 * power.abs(), "seed {seed}: {power} against the joints' {dissipated} W");
             }
+        }
+    }
+
+    #[test]
+    fn the_velocity_jacobian_is_the_linearised_friction_and_dissipates() {
+        let (n, l) = (9, 0.04);
+        let x = bent(n, l);
+        for f in FRICTIONS {
+            let mut joints = Joints::new(n);
+            let jac = joints.velocity_jacobian(&f, &x);
+            let m = 3 * (n - 1);
+            // Small velocities feel the friction as the Jacobian says, Coulomb and all.
+            let eps = 1e-6 * f.smoothing * l;
+            let v = random_velocities(n, 5);
+            let small: Vec<Vector3<f64>> = v.iter().map(|u| u * eps).collect();
+            let forces = joints.forces(&f, &x, &small).unwrap().to_vec();
+            for i in 0..n - 1 {
+                for a in 0..3 {
+                    let predicted: f64 = (0..m).map(|c| jac[(3 * i + a, c)] * v[c / 3 + 1][c % 3]).sum::<f64>() * eps;
+                    assert!((predicted - forces[i][a]).abs() <= 1e-5 * predicted.abs().max(1e-3 * f.linearised().damping * eps / (l * l)), "{f:?}: {predicted} against {}", forces[i][a]);
+                }
+            }
+            // A Rayleigh dissipation: symmetric and negative semi-definite.
+            let mut worst = 0.0f64;
+            for r in 0..m {
+                for c in 0..m {
+                    worst = worst.max((jac[(r, c)] - jac[(c, r)]).abs());
+                }
+            }
+            let scale = (0..m).map(|r| jac[(r, r)].abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-9 * scale, "{f:?}: asymmetry {worst} of {scale}");
+            let power: f64 = (0..m).map(|r| (0..m).map(|c| v[r / 3 + 1][r % 3] * jac[(r, c)] * v[c / 3 + 1][c % 3]).sum::<f64>()).sum();
+            assert!(power < 0.0, "{f:?}: {power}");
         }
     }
 

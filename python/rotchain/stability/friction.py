@@ -21,8 +21,9 @@ class JointFriction:
     ``-damping (w_{i+1} - w_i)`` on link ``i + 1`` and its opposite on link ``i``, plus a
     Coulomb torque of magnitude ``coulomb`` against the relative angular velocity, smoothed
     to zero below the relative speed ``smoothing``. The bottom pivot and the top's grip are
-    frictionless. A steady whirl does not feel it; transients do. The stability model and
-    its atlas do not include it.
+    frictionless. A steady whirl does not feel it; the small motions about one do, so it
+    also enters the stability model (``LumpedModel(friction=...)``), linearised about the
+    whirl, where the Coulomb part acts as a damping ``coulomb / smoothing``.
 
     Attributes
     ----------
