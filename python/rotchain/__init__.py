@@ -15,6 +15,7 @@ from .stability.atlas import Atlas
 from .stability.sweep import sweep
 from .kinematics.continuation import Branch, follow
 from .manipulator import Manipulator, end_effector
+from .arm.arm import Arm
 from .simulation.trajectory import Trajectory
 from .simulation.friction import JointFriction
 from .simulation.run import Simulation, simulate
@@ -38,6 +39,7 @@ __all__ = [
     "Branch",
     "follow",
     "Manipulator",
+    "Arm",
     "end_effector",
     "Trajectory",
     "JointFriction",

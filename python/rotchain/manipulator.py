@@ -5,13 +5,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._checks import positive
 from .simulation.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from .arm.arm import Arm
 
 #: A further limit of the robot: which controls ``(abs(r), omega, h)`` (arrays) it accepts.
 Constraint = Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ArrayLike]
@@ -93,6 +96,23 @@ class Manipulator:
             return ~((r < 0.005) & (h < 0.48))
 
         return cls(r_max=0.05, constraints=(speed_envelope, clear_of_the_base))
+
+    @classmethod
+    def from_arm(cls, arm: Arm, fixed_end: ArrayLike | None = None, r: ArrayLike | None = None, h: ArrayLike | None = None,
+                 **limits: Any) -> Manipulator:
+        """The feasible controls of a robot arm (a :class:`~rotchain.Arm`): those whose
+        steady circle it holds within its joints' limits
+        (:func:`rotchain.arm.envelope.envelope`, on the grid of radii ``r`` and heights
+        ``h``, m), the chain's fixed end at ``fixed_end`` (m, the arm's base frame; by
+        default the placement that leaves the arm the largest margins at controls near the
+        paper's estimated bound, :func:`rotchain.arm.placement.best_fixed_end`). Further
+        ``limits`` (``rates``, ``accelerations``, ...) as :class:`Manipulator` takes them."""
+        from .arm.envelope import CONTROLS, HEIGHTS, RADII, envelope
+        from .arm.placement import best_fixed_end
+
+        end = best_fixed_end(arm, CONTROLS) if fixed_end is None else np.asarray(fixed_end, dtype=np.float64)
+        e = envelope(arm, end, RADII if r is None else r, HEIGHTS if h is None else h)
+        return cls(r_max=float(e.r[-1]), h_min=float(e.h[0]), h_max=float(e.h[-1]), constraints=(e.feasible, *limits.pop("constraints", ())), **limits)
 
     def feasible(self, r: ArrayLike, omega: ArrayLike, h: ArrayLike) -> NDArray[np.bool_]:
         """Which controls are feasible (arrays broadcast; ``r`` may be signed)."""

@@ -23,10 +23,12 @@ if TYPE_CHECKING:
     from types import ModuleType
 
 #: The default ramp (s): each joint's acceleration limit is its velocity limit over this
-#: time. No acceleration of the VS-060 is published; with 0.25 s the arm at its default
-#: placement reaches a tool acceleration of about 6 m/s^2 on a circle, near the paper's
-#: estimate of what its arm did (docs/arm.md shows the envelope at other ramps).
-RAMP = 0.25
+#: time, a tenth of a second to full speed. No acceleration of the VS-060 is published and
+#: this is a round figure, not a measured one: it bounds the VS-060's tool on a circle to
+#: about 7 m/s^2 of centripetal acceleration, a little above the paper's estimate of 5 to
+#: 6 m/s^2 for its arm (which a ramp of 0.13 s gives); docs/arm.md shows the envelope at
+#: other ramps.
+RAMP = 0.1
 
 #: The VS-060's default torque limits (N m): the ranges of the torque actuators of the
 #: paper's first author's simulation of the arm (80 N m on joints 1 to 5, 12 N m on the

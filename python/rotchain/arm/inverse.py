@@ -65,17 +65,18 @@ def _wrapped(arm: Arm, q: NDArray[np.float64]) -> NDArray[np.float64]:
     return q - 2 * np.pi * np.round((q - mid) / (2 * np.pi))
 
 
-def _margin(arm: Arm, q: NDArray[np.float64]) -> float:
-    """How far inside its position limits the closest joint is, as a fraction of its half range."""
+def _crowding(arm: Arm, q: NDArray[np.float64]) -> tuple[float, ...]:
+    """How close the joints come to their end stops, the closest first: each one's distance
+    from the middle of its range over half the range, sorted from the largest."""
     mid, half = 0.5 * (arm.upper + arm.lower), 0.5 * (arm.upper - arm.lower)
-    return float(np.min(1.0 - np.abs(q - mid) / half))
+    return tuple(sorted((float(x) for x in np.abs(q - mid) / half), reverse=True))
 
 
 def solve(arm: Arm, position: ArrayLike, rotation: ArrayLike = DOWN, seeds: Sequence[ArrayLike] = ()) -> NDArray[np.float64]:
     """Joint positions (rad) that put the tool point at ``position`` (m, base frame) with
     the tool frame at ``rotation``: of the solutions found from ``seeds``, the zero pose and
     :data:`SEEDS` random poses within the limits, the one farthest inside the position
-    limits. Raises :class:`~rotchain.ConvergenceError` where none is found."""
+    limits (its joint closest to an end stop farthest from it, then the next closest). Raises :class:`~rotchain.ConvergenceError` where none is found."""
     p, R = np.asarray(position, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
     rng = np.random.default_rng(0)
     lo, hi = np.maximum(arm.lower, -np.pi), np.minimum(arm.upper, np.pi)
@@ -87,7 +88,7 @@ def solve(arm: Arm, position: ArrayLike, rotation: ArrayLike = DOWN, seeds: Sequ
             found.append(_wrapped(arm, q))
     if not found:
         raise ConvergenceError(f"did not converge: no joint positions put the tool at {p.tolist()} m with the tool pointing as asked")
-    return max(found, key=lambda q: _margin(arm, q))
+    return min(found, key=lambda q: _crowding(arm, q))
 
 
 def follow_path(arm: Arm, positions: ArrayLike, rotation: ArrayLike = DOWN, t: ArrayLike | None = None,
