@@ -1,5 +1,5 @@
-"""The command line: ``rotchain atlas``, ``plan``, ``modes``, ``simulate``, ``shapes``
-(also ``python -m rotchain``)."""
+"""The command line: ``rotchain atlas``, ``plan``, ``modes``, ``simulate``, ``arm``,
+``shapes`` (also ``python -m rotchain``)."""
 
 from __future__ import annotations
 
@@ -23,6 +23,7 @@ from .stability.storage import SUFFIXES
 from .stability.sweep import sweep
 
 if TYPE_CHECKING:
+    from .arm.arm import Arm
     from .kinematics.configuration import Configuration
     from .manipulator import Manipulator
     from .planning.plans import Plan
@@ -31,7 +32,10 @@ if TYPE_CHECKING:
     from .simulation.holds import Hold
     from .simulation.trajectory import Trajectory
 
-ROBOTS = ("paper", "free")
+ROBOTS = ("paper", "free", "vs060")
+
+#: The arms described in the package, for ``rotchain arm --robot``.
+ARMS = ("vs060",)
 
 #: Atlas presets: grid ranges and sizes along (Lbar, Tbar, c), links, link masses, and
 #: either a convergence sample or links chosen per point. "default" is converged: links
@@ -218,6 +222,10 @@ def _target(text: str) -> Target:
 def _robot(name: str) -> Manipulator:
     from .manipulator import Manipulator
 
+    if name == "vs060":
+        from .arm.arm import Arm
+
+        return Manipulator.from_arm(Arm.vs060())
     return Manipulator.paper() if name == "paper" else Manipulator()
 
 
@@ -355,6 +363,49 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _arm_of(args: argparse.Namespace) -> Arm:
+    """The arm that the arguments name: a URDF file's, or the package's VS-060."""
+    from .arm.arm import Arm
+
+    if args.urdf:
+        if not args.tip:
+            raise ValueError("--urdf needs --tip FRAME, the frame that holds the tool")
+        return Arm.from_urdf(args.urdf, args.tip, tool=args.tool, ramp=args.ramp)
+    return Arm.vs060(tool=args.tool, ramp=args.ramp)
+
+
+def _arm(args: argparse.Namespace) -> int:
+    from .arm.envelope import envelope
+    from .arm.export import write_csv, write_json
+    from .arm.figures import envelope_figure, joint_limits
+    from .arm.joint_trajectory import for_plan
+    from .planning.plans import Plan
+
+    arm = _arm_of(args)
+    p = Plan.load(args.plan)
+    began = time.perf_counter()
+    jt = for_plan(arm, p, args.fixed_end)
+    took = time.perf_counter() - began
+    m = jt.margins()
+    out = pathlib.Path(args.output)
+    table = out.with_suffix(".csv")
+    write_json(jt, out)
+    write_csv(jt, table)
+    print(f"{arm!r}\nfixed end at {jt.fixed_end.round(4).tolist()} m in the arm's base frame; {len(jt.t)} samples over {jt.t[-1]:.1f} s, "
+          f"joint trajectory in {took:.1f} s")
+    print(f"largest share of each limit used, and when:\n{m.table()}")
+    print(f"tool path by forward kinematics: at most {jt.tool_error(arm) * 1e3:.2e} mm from the plan's")
+    print(f"written: {out}, {table}")
+    if args.figures:
+        paths = [joint_limits(jt, os.path.join(args.figures, "arm_joints.png")),
+                 envelope_figure(envelope(arm, jt.fixed_end), os.path.join(args.figures, "arm_envelope.png"), f"{arm!r}".split(":")[0] + ")")]
+        print("figures: " + ", ".join(paths))
+    if m.violation is not None:
+        print(f"beyond the arm's limits: {m.violation}")
+        return 1
+    return 0
+
+
 def _shapes_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """The options of ``rotchain shapes``."""
     s = sub.add_parser("shapes", help="table and figure of the first rotation modes")
@@ -403,7 +454,8 @@ def _plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     pl.add_argument("--atlas", required=True, help="atlas file from rotchain atlas")
     pl.add_argument("--start", default="rest", help="rest, lobes=K, crossings=K or Lbar,Tbar,c")
     pl.add_argument("--goal", action="append", required=True, help="a goal (repeat for several, reached in order)")
-    pl.add_argument("--robot", choices=ROBOTS, default="paper", help="paper: the paper's estimated limits; free: no limits")
+    pl.add_argument("--robot", choices=ROBOTS, default="paper",
+                    help="paper: the paper's estimated limits; free: no limits; vs060: the controls the VS-060 arm holds within its joints' limits (the arm extra)")
     pl.add_argument("--max-lambda", type=_FINITE, default=1.0, help="largest lambda_max allowed along a leg (1/s)")
     pl.add_argument("--dc", type=Ranged(float, 0, 1), nargs=2, default=(0.1, 0.5), metavar=("MIN", "MAX"), help="allowed |c_i - c_j| between waypoints")
     pl.add_argument("--cost", choices=("time", "length"), default="time")
@@ -452,6 +504,24 @@ def _simulate_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -
     si.set_defaults(run=_simulate)
 
 
+def _arm_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The options of ``rotchain arm``."""
+    from .arm.arm import RAMP, TOOL
+
+    ar = sub.add_parser("arm", help="a plan as a robot arm's joint trajectory, its margins, and its export (the arm extra)")
+    ar.add_argument("plan", help="plan file from rotchain plan")
+    ar.add_argument("--robot", choices=ARMS, default=ARMS[0], help="the arm described in the package: the paper's Denso VS-060")
+    ar.add_argument("--urdf", metavar="FILE", help="another arm, from its URDF description (with --tip)")
+    ar.add_argument("--tip", metavar="FRAME", help="with --urdf: the frame (the flange) that holds the tool")
+    ar.add_argument("--tool", type=_FINITE, nargs=3, default=TOOL, metavar=("X", "Y", "Z"), help="the chain's top in the tip frame (m)")
+    ar.add_argument("--fixed-end", type=_FINITE, nargs=3, metavar=("X", "Y", "Z"),
+                    help="the chain's fixed end in the arm's base frame (m; default: the placement with the largest margins over the plan)")
+    ar.add_argument("--ramp", type=_POSITIVE, default=RAMP, help="seconds in which each joint reaches its top speed: its acceleration limit (none is published)")
+    ar.add_argument("-o", "--output", default="joints.json", help="joint trajectory as ROS JointTrajectory JSON; the same as CSV beside it")
+    ar.add_argument("--figures", metavar="DIR", help="directory for the joints' and the envelope's figures")
+    ar.set_defaults(run=_arm)
+
+
 def parser() -> argparse.ArgumentParser:
     """The command line's parser: a subcommand each for shapes, atlases, plans and runs."""
     p = argparse.ArgumentParser(prog="rotchain", description="Rotating chain with bottom end fixed: shapes, stability, planning.")
@@ -462,6 +532,7 @@ def parser() -> argparse.ArgumentParser:
     _plan_parser(sub)
     _modes_parser(sub)
     _simulate_parser(sub)
+    _arm_parser(sub)
     return p
 
 
@@ -491,7 +562,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return args.run(args)
-    except (ValueError, ConvergenceError) as e:
+    except (ValueError, ConvergenceError, ImportError) as e:
         print(f"rotchain {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

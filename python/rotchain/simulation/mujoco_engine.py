@@ -83,13 +83,17 @@ def _joint(i: int, friction: JointFriction | None) -> str:
     return f'<joint name="node{i}" type="ball" damping="{friction.damping!r}" frictionloss="{friction.coulomb!r}"/>'
 
 
-def _body(model: LumpedModel, i: int, fluid: str, friction: JointFriction | None = None) -> str:
+def chain_body(model: LumpedModel, i: int = 1, fluid: str = "", friction: JointFriction | None = None, origin: Sequence[float] = (0.0, 0.0, 0.0)) -> str:
+    """The MJCF body of link ``i`` and, nested in it, the links above it: capsules on ball
+    joints, the top link's tip the site ``tip``; the bottom link's joint at ``origin`` (m).
+    ``fluid`` holds the capsules' fluid attributes, ``friction`` the joints' (none at the
+    bottom pivot)."""
     l0 = model.chain.length / model.links
     m = model.chain.density * l0
     a = model.chain.diameter / 2
     tip = f'<site name="tip" pos="0 0 {l0!r}" size="{a!r}"/>' if i == model.links else ""
-    child = _body(model, i + 1, fluid, friction) if i < model.links else ""
-    pos = "0 0 0" if i == 1 else f"0 0 {l0!r}"
+    child = chain_body(model, i + 1, fluid, friction) if i < model.links else ""
+    pos = " ".join(repr(float(x)) for x in origin) if i == 1 else f"0 0 {l0!r}"
     return (
         f'<body name="link{i}" pos="{pos}">{_joint(i - 1, friction)}'
         f'<inertial pos="0 0 {l0 / 2!r}" mass="{m!r}" diaginertia="{m * l0**2 / 12!r} {m * l0**2 / 12!r} {m * a**2 / 2!r}"/>'
@@ -126,7 +130,7 @@ def _xml(model: LumpedModel, timestep: float, fluid: bool, keys: str = "", drive
         '<mujoco model="rotchain">'
         f'<option timestep="{timestep!r}" integrator="{"RK4" if friction is None else "implicitfast"}" gravity="0 0 {-sigma * chain.g!r}" density="{density!r}" viscosity="0" jacobian="sparse">'
         '<flag energy="enable" contact="disable"/></option>'
-        f"<worldbody>{robot}{_body(model, 1, attr, friction)}</worldbody>"
+        f"<worldbody>{robot}{chain_body(model, 1, attr, friction)}</worldbody>"
         # A stiff grip, critically damped: its time constant a few steps.
         f'<equality><connect site1="tip" site2="grip" solref="{max(GRIP, 2 * timestep)!r} 1" solimp="0.9999 0.9999 0.0001"/></equality>'
         f"{keys}</mujoco>"
@@ -274,7 +278,7 @@ def run(
     }
 
 
-class _Capsules:
+class Capsules:
     """The chain's nodes in MuJoCo's data ``d``: the links' bodies and the top link's tip."""
 
     def __init__(self, m: Any, d: Any, links: int) -> None:
@@ -316,7 +320,7 @@ def _integrate(
     # The robot's acceleration over each step, from its velocities at the step's ends.
     push = ROBOT_MASS * np.diff(top_velocity, axis=0) / dt
     home = np.array([0.0, 0.0, model.chain.length])
-    chain = _Capsules(m, d, model.links)
+    chain = Capsules(m, d, model.links)
     l0 = model.chain.length / model.links
     positions, energy, max_stretch = [], [], []
     for k in range(steps + 1):
