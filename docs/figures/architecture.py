@@ -16,13 +16,14 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 OUT = HERE / "architecture.svg"
 
-#: Each stage: its name, its Rust folder, its Python folder, what it makes (the data
+#: Each stage: its name, its Rust folder (None: Python only), its Python folder, what it makes (the data
 #: handed to the next stage) and the page of the docs that explains it.
 STAGES = [
     ("Kinematics", "src/kinematics/", "rotchain/kinematics/", ["Chain", "Configuration"], "kinematics.md"),
     ("Stability and atlas", "src/stability/", "rotchain/stability/", ["LumpedModel", "Atlas"], "stability.md"),
     ("Planning", "src/planning/", "rotchain/planning/", ["Plan"], "planning.md"),
     ("Simulation", "src/simulation/", "rotchain/simulation/", ["Trajectory", "Simulation"], "simulation.md"),
+    ("Robot arm", None, "rotchain/arm/", ["Arm", "JointTrajectory"], "arm.md"),
 ]
 #: Rooms every stage may use: the numerics and the bindings on the Rust side, the robot,
 #: the figures and the command line on the Python side.
@@ -31,13 +32,13 @@ SHARED = [
     ("Python, shared", ["rotchain/manipulator.py", "rotchain/plots.py", "rotchain/cli.py"]),
 ]
 
-WIDTH, BOX_W, BOX_H, GAP, TOP = 1060, 220, 150, 40, 60
+WIDTH, BOX_W, BOX_H, GAP, TOP = 1320, 220, 150, 40, 60
 FONT = 'font-family="DejaVu Sans, Arial, sans-serif"'
 
 
 def folders() -> list[str]:
     """Every folder and file the drawing names, as a path from the repository's root."""
-    named = [path for stage in STAGES for path in stage[1:3]] + [p for _, paths in SHARED for p in paths]
+    named = [path for stage in STAGES for path in stage[1:3] if path is not None] + [p for _, paths in SHARED for p in paths]
     return [p if p.startswith("src/") else "python/" + p for p in named]
 
 
@@ -45,11 +46,11 @@ def _text(x: float, y: float, s: str, size: int = 13, weight: str = "normal", an
     return f'<text x="{x:.0f}" y="{y:.0f}" {FONT} font-size="{size}" font-weight="{weight}" text-anchor="{anchor}">{escape(s)}</text>'
 
 
-def _stage(i: int, name: str, rust: str, python: str, data: list[str]) -> list[str]:
+def _stage(i: int, name: str, rust: str | None, python: str, data: list[str]) -> list[str]:
     x = 30 + i * (BOX_W + GAP)
     cx = x + BOX_W / 2
     out = [f'<rect x="{x}" y="{TOP}" width="{BOX_W}" height="{BOX_H}" rx="8" fill="#eef3fa" stroke="#35608f"/>',
-           _text(cx, TOP + 24, name, 15, "bold"), _text(cx, TOP + 56, rust), _text(cx, TOP + 78, python)]
+           _text(cx, TOP + 24, name, 15, "bold"), _text(cx, TOP + 56, rust or "(Python only)"), _text(cx, TOP + 78, python)]
     out += [_text(cx, TOP + 112 + 18 * k, d, 13, "bold") for k, d in enumerate(data)]
     if i:
         y = TOP + BOX_H / 2
@@ -68,7 +69,7 @@ def _shared(j: int, title: str, paths: list[str]) -> list[str]:
 def svg() -> str:
     """The drawing, as SVG text."""
     height = TOP + BOX_H + 60 + 90 + 30
-    body = [_text(WIDTH / 2, 32, "chain → configuration → lumped model → atlas → plan → trajectory → simulation", 15, "bold")]
+    body = [_text(WIDTH / 2, 32, "chain → configuration → lumped model → atlas → plan → trajectory → simulation, joint trajectory", 15, "bold")]
     for i, (name, rust, python, data, _) in enumerate(STAGES):
         body += _stage(i, name, rust, python, data)
     for j, (title, paths) in enumerate(SHARED):
