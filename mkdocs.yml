@@ -16,6 +16,7 @@ nav:
   - Stability: stability.md
   - Planning: planning.md
   - Simulation: simulation.md
+  - The robot arm: arm.md
   - Distributed: distributed.md
   - Findings: findings.md
   - API reference: reference.md

@@ -52,8 +52,20 @@ def blocks(path: pathlib.Path, info: str) -> list[tuple[int, str]]:
     return out
 
 
+#: What the examples of a module (by its name's start) or a page need beyond the test extra's core.
+NEEDS = {"rotchain.arm": "pinocchio", "docs/arm.md": "pinocchio"}
+
+
+def _needs(name: str) -> None:
+    """Skips where the examples of ``name`` need a library that is not installed."""
+    for start, library in NEEDS.items():
+        if name.startswith(start):
+            pytest.importorskip(library)
+
+
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
+    _needs(name)
     # The installed package's modules (not the source tree, which lacks the compiled core).
     result = doctest.testmod(importlib.import_module(name), optionflags=FLAGS)
     assert result.failed == 0
@@ -82,6 +94,7 @@ def test_page_examples(page, tmp_path, monkeypatch):
     namespace: dict = {"__name__": "__docs__"}
     parser = doctest.DocTestParser()
     name = str(page.relative_to(ROOT))
+    _needs(name)
     for line, code in blocks(page, "python"):
         where = f"{name}, the block at line {line}"
         if re.search(r"^\s*>>>", code, re.M):

@@ -398,7 +398,8 @@ def _arm(args: argparse.Namespace) -> int:
     print(f"written: {out}, {table}")
     if args.figures:
         paths = [joint_limits(jt, os.path.join(args.figures, "arm_joints.png")),
-                 envelope_figure(envelope(arm, jt.fixed_end), os.path.join(args.figures, "arm_envelope.png"), f"{arm!r}".split(":")[0] + ")")]
+                 envelope_figure(envelope(arm, jt.fixed_end), os.path.join(args.figures, "arm_envelope.png"),
+                                 f"The {arm.name} arm's feasible controls, fixed end at {jt.fixed_end.round(3).tolist()} m")]
         print("figures: " + ", ".join(paths))
     if m.violation is not None:
         print(f"beyond the arm's limits: {m.violation}")

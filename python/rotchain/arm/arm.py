@@ -123,7 +123,12 @@ class Arm:
                    ramp=ramp, source="the VS-060 description")
 
     def __repr__(self) -> str:
-        return f"Arm({self._model.name!r}: {self.dof} joints, tip {self.tip!r}, tool {self.tool.tolist()} m, ramp {self.ramp:g} s)"
+        return f"Arm({self.name!r}: {self.dof} joints, tip {self.tip!r}, tool {self.tool.tolist()} m, ramp {self.ramp:g} s)"
+
+    @property
+    def name(self) -> str:
+        """The robot's name in its description."""
+        return str(self._model.name)
 
     @property
     def dof(self) -> int:

@@ -84,7 +84,7 @@ def _link(name: str, link: Link | None, segment: tuple[float, float, float]) -> 
     length = max(sum(x * x for x in segment) ** 0.5, 1e-3)
     # A cylinder along z, turned towards the segment when it leans (only J3's does, slightly).
     pitch = math.atan2(segment[0], segment[2])
-    mid = tuple(0.5 * x for x in segment)
+    mid = (0.5 * segment[0], 0.5 * segment[1], 0.5 * segment[2])
     geometry = (
         f'<origin xyz="{_vec(mid)}" rpy="0.0 {pitch!r} 0.0"/>'
         f'<geometry><cylinder radius="{_RADIUS!r}" length="{length!r}"/></geometry>'

@@ -73,14 +73,17 @@ def _read_csv(path: str | os.PathLike[str]) -> Exported:
     names = tuple(h.rsplit(".", 1)[0] for h in header[1:] if h.endswith(".position"))
     n = len(names)
     parts = [table[:, 1 + k * n : 1 + (k + 1) * n] for k in range(len(_FIELDS))]
-    return Exported(names, table[:, 0], *parts, meta["fixed_end"], meta["tool"])
+    positions, velocities, accelerations, effort = parts
+    return Exported(names, table[:, 0], positions, velocities, accelerations, effort, meta["fixed_end"], meta["tool"])
 
 
 def _read_json(doc: dict[str, Any]) -> Exported:
     points = doc["points"]
     parts = [np.array([p[field] for p in points], dtype=np.float64) for field, _ in _FIELDS]
     t = np.array([p["time_from_start"] for p in points], dtype=np.float64)
-    return Exported(tuple(doc["joint_names"]), t, *parts, np.array(doc["fixed_end"], dtype=np.float64), np.array(doc["tool"], dtype=np.float64))
+    positions, velocities, accelerations, effort = parts
+    return Exported(tuple(doc["joint_names"]), t, positions, velocities, accelerations, effort,
+                    np.array(doc["fixed_end"], dtype=np.float64), np.array(doc["tool"], dtype=np.float64))
 
 
 def read_joint_trajectory(path: str | os.PathLike[str]) -> Exported:

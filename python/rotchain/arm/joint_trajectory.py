@@ -13,7 +13,7 @@ of the positions along the path, to the path's own sampling.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -93,7 +93,7 @@ def _rates(arm: Arm, q: NDArray[np.float64], velocity: NDArray[np.float64], acce
     return qd, qdd, tau
 
 
-def joint_trajectory(arm: Arm, trajectory: Trajectory | Mapping[str, Any], fixed_end: Sequence[float], chain: Chain | None = None,
+def joint_trajectory(arm: Arm, trajectory: Trajectory | Mapping[str, Any], fixed_end: ArrayLike, chain: Chain | None = None,
                      rotation: ArrayLike = DOWN, start: ArrayLike | None = None) -> JointTrajectory:
     """The joint trajectory with which ``arm`` executes the timed controls ``trajectory``
     (a :class:`~rotchain.Trajectory` or a plan's, whose ``Lbar, Tbar, c`` columns give the
@@ -120,7 +120,7 @@ def joint_trajectory(arm: Arm, trajectory: Trajectory | Mapping[str, Any], fixed
     return JointTrajectory(motion["t"], arm.joint_names, q, qd, qdd, tau, path, pull, end, arm.tool.copy(), limits_of(arm))
 
 
-def for_plan(arm: Arm, plan: Plan, fixed_end: Sequence[float] | None = None) -> JointTrajectory:
+def for_plan(arm: Arm, plan: Plan, fixed_end: ArrayLike | None = None) -> JointTrajectory:
     """The joint trajectory of a :class:`~rotchain.Plan` on ``arm``, the chain's pull from
     the plan's chain, its fixed end at ``fixed_end`` (m; by default the placement that
     leaves the arm the largest margins over the plan's controls,

@@ -130,7 +130,7 @@ def simulate_arm(arm: Arm, jt: JointTrajectory, model: LumpedModel, start: Confi
     d = mujoco.MjData(m)
     n = arm.dof
     steps = int(np.ceil(float(jt.t[-1]) / timestep - 1e-9))
-    times = np.arange(steps + 1) * timestep
+    times = np.arange(steps + 1, dtype=np.float64) * timestep
     q_ref, qd_ref, tau, tool_ref = _references(jt, times)
     x0, v0 = start_state(model, start if isinstance(start, Configuration) else tuple(np.asarray(start, dtype=np.float64)), trajectory, "rods")
     chain_q, chain_v = joint_state(x0, v0)
