@@ -1,6 +1,6 @@
 """The plan into the second mode that the README's pipeline makes on the default atlas,
-replayed once in MuJoCo at 40 links (slow: about 15 minutes; ``python -m pytest -m
-slow``)."""
+replayed in MuJoCo at 40 links, by the robot's end effector and by the VS-060 arm's joints
+(slow: about 15 minutes each; ``python -m pytest -m slow``)."""
 
 import numpy as np
 import pytest
@@ -29,12 +29,35 @@ def ends_in_its_goal(chain, p, sim):
     return frames.mean() >= MODE_SHARE and np.median(d) <= NEAR * np.abs(goal.rho).max()
 
 
-@pytest.mark.slow
-def test_the_plan_into_the_second_mode_ends_there_in_mujoco(default_atlas, tmp_path):
-    out = tmp_path / "plan.json"
+@pytest.fixture(scope="module")
+def second_mode_plan(default_atlas, tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan") / "plan.json"
     args = ["plan", "--atlas", str(default_atlas), "--start", "rest", "--robot", "paper", "--dynamic", "--quiet", "-o", str(out)]
     assert main([*args, "--goal", "lobes=1", "--goal", "lobes=2"]) == 0
-    p = rotchain.Plan.load(out)
+    return out
+
+
+@pytest.mark.slow
+def test_the_plan_into_the_second_mode_ends_there_in_mujoco(second_mode_plan):
+    p = rotchain.Plan.load(second_mode_plan)
     model = rotchain.LumpedModel.from_metadata(p.model).with_links(40)
     sim = rotchain.simulate(model, p.waypoints[0], p.trajectory, output_dt=0.05, engine="mujoco")
     assert ends_in_its_goal(model.chain, p, sim)
+
+
+@pytest.mark.slow
+def test_the_arm_replays_the_plan_into_the_second_mode_in_mujoco(second_mode_plan, tmp_path, capsys):
+    pytest.importorskip("pinocchio")
+    from rotchain.arm.export import read_joint_trajectory
+    from rotchain.arm.joint_trajectory import for_plan
+    from rotchain.arm.mujoco_arm import simulate_arm
+
+    out = tmp_path / "joints.json"
+    assert main(["arm", str(second_mode_plan), "--robot", "vs060", "-o", str(out)]) == 0
+    p = rotchain.Plan.load(second_mode_plan)
+    arm = rotchain.Arm.vs060()
+    jt = for_plan(arm, p, read_joint_trajectory(out).fixed_end)
+    model = rotchain.LumpedModel.from_metadata(p.model).with_links(40)
+    run = simulate_arm(arm, jt, model, p.waypoints[0], p.trajectory)
+    assert run.tool_error.max() < 1e-3
+    assert ends_in_its_goal(model.chain, p, run)

@@ -381,6 +381,8 @@ def _arm(args: argparse.Namespace) -> int:
     from .arm.joint_trajectory import for_plan
     from .planning.plans import Plan
 
+    if not args.plan:
+        raise ValueError("give a plan file from rotchain plan")
     arm = _arm_of(args)
     p = Plan.load(args.plan)
     began = time.perf_counter()
@@ -510,7 +512,7 @@ def _arm_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     from .arm.arm import RAMP, TOOL
 
     ar = sub.add_parser("arm", help="a plan as a robot arm's joint trajectory, its margins, and its export (the arm extra)")
-    ar.add_argument("plan", help="plan file from rotchain plan")
+    ar.add_argument("plan", nargs="?", help="plan file from rotchain plan")
     ar.add_argument("--robot", choices=ARMS, default=ARMS[0], help="the arm described in the package: the paper's Denso VS-060")
     ar.add_argument("--urdf", metavar="FILE", help="another arm, from its URDF description (with --tip)")
     ar.add_argument("--tip", metavar="FRAME", help="with --urdf: the frame (the flange) that holds the tool")

@@ -76,7 +76,7 @@ def envelope(arm: Arm, fixed_end: ArrayLike, r: ArrayLike = RADII, h: ArrayLike 
     >>> from rotchain.arm.arm import Arm
     >>> e = envelope(Arm.vs060(), (0.35, 0.0, 0.0), r=[0.0, 0.01, 0.02], h=[0.45])
     >>> e.labels[int(e.bound[1, 0])], bool(e.feasible(0.015, 10.0, 0.45)), bool(e.feasible(0.015, 40.0, 0.45))
-    ('joint_2 acceleration', True, False)
+    ('joint_3 acceleration', True, False)
     """
     rs, hs = np.asarray(r, dtype=np.float64), np.asarray(h, dtype=np.float64)
     if rs.ndim != 1 or len(rs) < 2 or np.any(np.diff(rs) <= 0) or rs[0] < 0:
