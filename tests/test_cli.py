@@ -115,12 +115,42 @@ def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys, monkeypatch):
     assert run["positions"].shape[1:] == (11, 3) and run["crossings"].shape == run["t"].shape == run["distance"].shape
     assert sorted(p.name for p in figs.iterdir()) == ["plan_controls.png", "plan_path.png", "simulation.gif", "simulation_modes.png", "simulation_shapes.png"]
     assert (figs / "simulation.gif").read_bytes()[:6] == b"GIF89a"
+    # An ensemble over the model's uncertainty judges the final hold.
+    assert main(["simulate", str(plan_file), "--output-dt", "0.1", "--runs", "2", "--uncertainty", "0.5", "-o", str(tmp_path / "u.npz")]) == 0
+    text = capsys.readouterr().out
+    assert "ensemble of 2 perturbed runs over the model's uncertainty at 0.5 times the default" in text and "settle in the goal" in text
+    _robustness_through_the_command_line(plan_file, tmp_path, capsys, monkeypatch)
     # Beyond a fold: the reason, and the figure of the regions that shows it.
     beyond, figs = tmp_path / "p2.json", tmp_path / "figs2"
     code = main(["plan", "--atlas", str(tmp_path / "atlas.h5"), "--goal", "lobes=1", "--goal", "lobes=2", "-o", str(beyond), "--figures", str(figs)])
     text = capsys.readouterr().out
     assert code == 1 and "goal 2 is cut off from the start by folds" in text and not beyond.exists()
     assert [p.name for p in figs.iterdir()] == ["fold_regions.png"]
+
+
+def _robustness_through_the_command_line(plan_file, tmp_path, capsys, monkeypatch):
+    """``--robustness`` prints the curves, saves them beside the run and draws them; the
+    ensembles themselves are tested in test_uncertainty.py, so here they are a stand-in."""
+    import json
+
+    import numpy as np
+
+    from rotchain.planning import robustness as rb
+
+    seen = {}
+
+    def stand_in(model, start, traj, goal, window, runs, **kwargs):
+        seen.update(runs=runs, window=window, goal=goal)
+        settled = np.ones((len(rb.CURVES), len(rb.SCALES)))
+        settled[rb.CURVES.index("c_n"), 3] = 0.5
+        return rb.Robustness(np.array(rb.SCALES), rb.CURVES, settled, np.zeros_like(settled), runs)
+
+    monkeypatch.setattr(rb, "robustness", stand_in)
+    figs = tmp_path / "figs_r"
+    assert main(["simulate", str(plan_file), "--output-dt", "0.1", "--robustness", "--quiet", "-o", str(tmp_path / "r.npz"), "--figures", str(figs)]) == 0
+    text = capsys.readouterr().out
+    assert "first to break it: c_n alone at 2 times its default range" in text and seen["runs"] == 10 and seen["goal"] is not None
+    assert json.loads((tmp_path / "r-robustness.json").read_text())["curves"][0] == "all" and (figs / "robustness.png").exists()
 
 
 def test_simulate_rebuilds_the_model_a_plan_was_made_with(chain, tmp_path):

@@ -111,7 +111,7 @@ def test_an_ensemble_loses_no_run_to_a_killed_worker(bow):
     model, q, traj = bow
     kwargs = dict(runs=8, seed=1, windows=[(2.0, 3.0)], frames=True, uncertainty=rotchain.Uncertainty(links=(20, 40)))
     local = rotchain.simulate_ensemble(model, q, traj, **kwargs)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as c:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, Client(cluster) as c:
         result = {}
         run = threading.Thread(target=lambda: result.update(ens=rotchain.simulate_ensemble(model, q, traj, client=c, **kwargs)))
         run.start()

@@ -93,3 +93,28 @@ def test_an_ensemble_verdict_runs_with_the_friction_it_is_given(monkeypatch):
     traj = rotchain.Trajectory(t=[0.0, 1.0], r=[0.01, 0.01], omega=[5.0, 5.0], h=[0.4, 0.4])
     v = dynamic_legs.verdict(rotchain.LumpedModel(rotchain.Chain(), links=10), (10.0, 2.0, 0.5), traj, (10.0, 2.0, 0.5), (0.0, 1.0), runs=2, friction=friction)
     assert seen["friction"] is friction and v.success == 0.0
+
+
+def test_joint_damping_first_damps_an_s_and_then_makes_it_unstable(chain):
+    S = (34.598550591550065, 5.182457059351175, 0.9780481443840487)
+    lam = [rotchain.LumpedModel(chain, links=20, mass="rods", friction=rotchain.JointFriction(damping=b) if b else None).lambda_max(*S)
+           for b in (0.0, 1e-6, 1e-5)]
+    assert lam[1] < lam[0] < 0 < lam[2]
+    # A bow only gains damping.
+    bow = [rotchain.LumpedModel(chain, links=20, mass="rods", friction=rotchain.JointFriction(damping=b) if b else None).lambda_max(3.0, 2.0, 0.3)
+           for b in (0.0, 1e-5)]
+    assert bow[1] < bow[0] < 0
+
+
+def test_a_models_friction_is_kept_in_its_record_and_its_simulations(chain):
+    friction = rotchain.JointFriction(damping=2e-6, coulomb=1e-8)
+    model = rotchain.LumpedModel(chain, links=10, mass="rods", friction=friction)
+    again = rotchain.LumpedModel.from_metadata(model.to_metadata())
+    assert again.friction == friction and model.with_links(20).friction == friction and "friction=" in repr(model)
+    assert "friction" not in rotchain.LumpedModel(chain, links=10).to_metadata()
+    q = chain.configuration(3.0, 2.0, 0.3)
+    hold = rotchain.Manipulator().time_parameterise([q.controls] * 2, hold=[0.5, 0.0])
+    assert rotchain.simulate(model, q, hold, output_dt=0.1).friction == friction
+    assert rotchain.simulate(model, q, hold, output_dt=0.1, friction=rotchain.JointFriction()).friction is None
+    with pytest.raises(ValueError, match="is not a JointFriction"):
+        rotchain.LumpedModel(chain, links=10, friction=1e-5)

@@ -122,7 +122,9 @@ def robustness(
         for i, row in enumerate(grid):
             for j, u in enumerate(row):
                 if u not in done:
-                    v = verdict(model, start, trajectory, goal, window, runs, seed, friction=friction, uncertainty=u, client=client)
+                    # No uncertainty at all is the nominal model's own ensemble.
+                    drawn = None if u == Uncertainty.none() else u
+                    v = verdict(model, start, trajectory, goal, window, runs, seed, friction=friction, uncertainty=drawn, client=client)
                     done[u] = (v.success, v.distance)
                 settled[i, j], distance[i, j] = done[u]
                 bar.update(1)
