@@ -1,5 +1,6 @@
 """The plan into the second mode that the README's pipeline makes on the default atlas,
-replayed in MuJoCo at 40 links, by the robot's end effector and by the VS-060 arm's joints
+replayed in MuJoCo at 40 links, by the robot's end effector and by the VS-060 arm's joints, and its
+dynamic leg with friction between the links in both engines
 (slow: about 15 minutes each; ``python -m pytest -m slow``)."""
 
 import numpy as np
@@ -61,3 +62,21 @@ def test_the_arm_replays_the_plan_into_the_second_mode_in_mujoco(second_mode_pla
     run = simulate_arm(arm, jt, model, p.waypoints[0], p.trajectory)
     assert run.tool_error.max() < 1e-3
     assert ends_in_its_goal(model.chain, p, run)
+
+
+@pytest.mark.slow
+def test_rotchain_and_mujoco_agree_on_the_dynamic_leg_with_the_largest_friction(second_mode_plan):
+    from rotchain.planning import dynamic_legs as dyn
+
+    p = rotchain.Plan.load(second_mode_plan)
+    leg = p.dynamic[-1]
+    traj = dyn.leg_trajectory(rotchain.Manipulator.paper(), leg["controls"], 5.0, leg["pace"])
+    model = rotchain.LumpedModel.from_metadata(p.model).with_links(20)
+    friction = rotchain.Uncertainty().largest_friction(20, model.chain.length)
+    goal = model.chain.configuration(*p.waypoints[leg["waypoint"]])
+    hold = (float(traj["t"][-1]) - 5.0, float(traj["t"][-1]))
+    for engine in ("rotchain", "mujoco"):
+        sim = rotchain.simulate(model, leg["launch"], traj, output_dt=0.02, engine=engine, friction=friction)
+        inside = sim.t >= hold[0]
+        frames, d = goal_frames(model.chain, planar_modes(sim.positions[inside]), goal, NEAR)
+        assert frames.mean() >= MODE_SHARE and np.median(d) <= NEAR * np.abs(goal.rho).max(), engine

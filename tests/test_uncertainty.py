@@ -115,10 +115,14 @@ def test_robustness_curves(setup, tmp_path):
     assert np.all(curves.settled == 1.0) and curves.first_break() is None and np.all(curves.distance < 0.3)
     assert "first to break" not in curves.summary() and "all" in curves.summary()
     curves.save(tmp_path / "r.json")
+    again = type(curves).load(tmp_path / "r.json")
+    assert again.curves == curves.curves and np.array_equal(again.settled, curves.settled) and again.runs == 2
     path = plots.robustness(curves, str(tmp_path / "r.png"))
     assert (tmp_path / "r.png").stat().st_size > 10_000 and path.endswith("r.png")
     broken = type(curves)(curves.scales, curves.curves, np.array([[1.0, 0.5]] + [[1.0, 1.0]] * 6 + [[1.0, 0.0]]), curves.distance, 2)
-    assert broken.first_break() == ("links", 1.0)
+    assert broken.first_break() == ("links", 1.0) and broken.worst_at(1.0) == ("links", 0.0)
+    short = type(curves)(curves.scales, curves.curves, np.full((len(CURVES), 2), 0.5), curves.distance, 2)
+    assert short.first_break() == ("nominal", 0.0) and "even on the nominal model" in short.summary()
     with pytest.raises(ValueError, match="scale = -1.0"):
         robustness(model, q, traj, (q.Lbar, q.Tbar, q.c), (0.5, 1.0), scales=(-1.0,), runs=2, progress=False)
     assert math.isclose(curves.scales[1], 1.0)

@@ -533,8 +533,8 @@ def _plan_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     pl.add_argument("--dynamic", action="store_true", help="reach goals beyond a fold by dynamic legs judged by ensembles of simulations (an atlas of 20 links or more, or one converged per point)")
     pl.add_argument("--runs", type=_RUNS, default=20, help="simulations in each ensemble that judges a dynamic leg")
     pl.add_argument("--budget", type=_POSITIVE, default=40_000.0, help="simulated seconds the search for each dynamic leg may spend")
-    pl.add_argument("--uncertainty", type=_UNCERTAINTY, default=1.0, metavar="SCALE",
-                    help="the model's uncertainty a dynamic leg's last ensemble draws from: 'default' (the default), 'none' or a multiple of the default's ranges")
+    pl.add_argument("--uncertainty", type=_UNCERTAINTY, default=0.0, metavar="SCALE",
+                    help="the model's uncertainty a dynamic leg's last ensemble draws from: 'default', 'none' (the default: the nominal model) or a multiple of the default's ranges")
     pl.add_argument("--quiet", action="store_true", help="no progress bar")
     pl.add_argument("-o", "--output", required=True, help="plan file (JSON)")
     pl.add_argument("--figures", metavar="DIR")

@@ -325,7 +325,7 @@ def robustness(curves: Robustness, path: str, title: str | None = None) -> str:
     from .planning.dynamic_legs import SETTLE_SHARE
 
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(8.2, 4.2))
     for i, name in enumerate(curves.curves):
         bold = name == "all"
         ax.plot(curves.scales, 100 * curves.settled[i], "o-" if bold else ".-", lw=2.6 if bold else 1.2, color="k" if bold else f"C{i}",
@@ -335,5 +335,6 @@ def robustness(curves: Robustness, path: str, title: str | None = None) -> str:
     ax.set_ylabel(f"runs that settle in the goal (%, of {curves.runs})")
     ax.set_ylim(-3, 103)
     ax.set_title(title or "robustness to the model's uncertainty")
-    ax.legend(fontsize=7, ncol=2, loc="lower left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
     return _save(fig, path)

@@ -53,7 +53,7 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
          dc: Sequence[float] = (0.1, 0.5), cost: str = "time", transient: float = 2e-3, nodes: int = 3000, neighbours: int = 30, hold: float = 5.0,
          seed: int = 0, max_rounds: int = 100, threads: int | None = None, dynamic: bool = False, runs: int = 20,
          dynamic_links: Sequence[int] = (20, 40), budget: float = 40_000.0, progress: bool = False,
-         uncertainty: Uncertainty | None = Uncertainty()) -> Plan:
+         uncertainty: Uncertainty | None = None) -> Plan:
     """Plans a manipulation from ``start`` to ``goal`` over ``atlas`` for ``robot`` (a
     :class:`~rotchain.Manipulator`).
 
@@ -82,9 +82,10 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     ``dynamic``: then the plan leads the chain quasi-statically to a launch near the
     straight chain and on by a dynamic leg (:mod:`rotchain.planning.dynamic_legs`) that an ensemble of
     ``runs`` rod simulations at ``dynamic_links[0]`` links, and again at
-    ``dynamic_links[1]`` with each run drawing its model from ``uncertainty`` (the
-    default's ranges; None: the nominal model), shows settling in the goal (a goal stable
-    with and without that uncertainty's largest friction), searched in the continuous controls
+    ``dynamic_links[1]``, each run drawing its model from ``uncertainty`` if given (a
+    :class:`~rotchain.Uncertainty`; by default the nominal model), shows settling in the
+    goal (then a goal stable with and without that uncertainty's largest friction),
+    searched in the continuous controls
     (:mod:`rotchain.planning.leg_search`) within ``budget`` simulated seconds, with a progress bar
     when ``progress``.
     Dynamic planning needs an atlas of at least 20 links: fewer misjudge the small ``Tbar``

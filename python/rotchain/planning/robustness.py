@@ -58,24 +58,39 @@ class Robustness:
     runs: int
 
     def first_break(self, share: float = SETTLE_SHARE) -> tuple[str, float] | None:
-        """The source alone that breaks the plan first (fewer than ``share`` of its runs
-        settle) and at which scale: the smallest scale at which one does, that source;
-        None if none does up to the largest scale."""
-        broken = [(float(self.scales[j]), name) for i, name in enumerate(self.curves) if name != "all"
-                  for j in range(len(self.scales)) if self.settled[i, j] < share]
+        """What breaks the plan first: the source alone whose runs fall short of ``share``
+        at the smallest scale (of two at that scale, the one fewer runs survive), and that
+        scale; ``("nominal", 0.0)`` when the nominal model's own runs already fall short;
+        None if nothing does up to the largest scale."""
+        nominal = np.flatnonzero(self.scales == 0)
+        if nominal.size and self.settled[0, nominal[0]] < share:
+            return "nominal", 0.0
+        broken = [(float(self.scales[j]), float(self.settled[i, j]), name) for i, name in enumerate(self.curves) if name != "all"
+                  for j in range(len(self.scales)) if self.scales[j] > 0 and self.settled[i, j] < share]
         if not broken:
             return None
-        scale, name = min(broken)
+        scale, _, name = min(broken)
         return name, scale
+
+    def worst_at(self, scale: float = 1.0) -> tuple[str, float]:
+        """The source alone that fewest runs survive at ``scale``, and their share."""
+        j = int(np.argmin(np.abs(self.scales - scale)))
+        i = min((i for i, name in enumerate(self.curves) if name != "all"), key=lambda i: self.settled[i, j])
+        return self.curves[i], float(self.settled[i, j])
 
     def summary(self) -> str:
         """The curves as a table, and what breaks the plan first."""
         head = "source        " + "".join(f"{s:>8.2g}x" for s in self.scales)
         rows = [f"{name:<14}" + "".join(f"{v:>9.0%}" for v in self.settled[i]) for i, name in enumerate(self.curves)]
-        first = self.first_break()
-        verdict_line = "no source alone breaks it up to the largest scale" if first is None else \
-            f"first to break it: {first[0]} alone at {first[1]:g} times its default range"
-        return "\n".join([f"share of {self.runs} runs that settle, by the uncertainty's scale", head, *rows, verdict_line])
+        first, (worst, left) = self.first_break(), self.worst_at(1.0)
+        if first is None:
+            verdict_line = "no source alone breaks it up to the largest scale"
+        elif first[0] == "nominal":
+            verdict_line = f"its runs fall short of {SETTLE_SHARE:.0%} even on the nominal model"
+        else:
+            verdict_line = f"first to break it: {first[0]} alone at {first[1]:g} times its default range"
+        return "\n".join([f"share of {self.runs} runs that settle, by the uncertainty's scale", head, *rows, verdict_line,
+                          f"at the default range, {worst} alone leaves the fewest: {left:.0%}"])
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the curves as JSON."""
@@ -83,6 +98,17 @@ class Robustness:
                 "settled": self.settled.tolist(), "distance": np.where(np.isfinite(self.distance), self.distance, -1.0).tolist()}
         with open(path, "w") as fh:
             json.dump(data, fh)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Robustness:
+        """The curves :meth:`save` wrote."""
+        with open(path) as fh:
+            data = json.load(fh)
+        if data.get("format") != "rotchain-robustness":
+            raise ValueError(f"{str(path)!r} holds no robustness curves")
+        distance = np.array(data["distance"], dtype=float)
+        return cls(np.array(data["scales"], dtype=float), tuple(data["curves"]), np.array(data["settled"], dtype=float),
+                   np.where(distance < 0, np.inf, distance), int(data["runs"]))
 
 
 def _uncertainties(base: Uncertainty, scales: Sequence[float]) -> list[list[Uncertainty]]:
