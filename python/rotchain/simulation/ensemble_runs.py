@@ -95,7 +95,7 @@ class EnsembleJob:
             cases = [self._drawn_case(d, start, k) for d, k in zip(draws, indices)]
         p = self.perturb
         return _core.ensemble(cases, self.output_dt, self.link_model, self.seed, p.velocity, p.timing, p.controls, p.knots,
-                                      self.rtol, self.atol, self.windows, threads)
+                              self.rtol, self.atol, self.windows, threads)
 
     def _nominal_cases(self, model: LumpedModel, indices: Sequence[int]) -> list[tuple[Any, ...]]:
         x0, v0 = start_state(model, self.start, self.trajectory, self.link_model)

@@ -6,7 +6,7 @@ steady configurations as that chain sees them."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -134,10 +134,6 @@ class Uncertainty:
         """The largest friction it draws, at the joints of ``links`` links over the length
         ``length`` (m)."""
         return JointFriction(damping=self.bending_damping * links / length, coulomb=self.coulomb)
-
-    def to_metadata(self) -> dict[str, Any]:
-        """The ranges as plain data (JSON-ready)."""
-        return {f.name: list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple) else getattr(self, f.name) for f in fields(self)}
 
     def draw(self, model: LumpedModel, seed: int, index: int) -> ModelDraw:
         """Run ``index``'s model, drawn from the random stream of ``seed`` and ``index``
