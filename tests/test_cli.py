@@ -1,5 +1,6 @@
 """The command line: the shapes job, its errors, and ``python -m rotchain``."""
 
+import re
 import subprocess
 import sys
 
@@ -119,6 +120,7 @@ def test_plan_and_simulate_commands(paper_atlas, tmp_path, capsys, monkeypatch):
     assert main(["simulate", str(plan_file), "--output-dt", "0.1", "--runs", "2", "--uncertainty", "0.5", "-o", str(tmp_path / "u.npz")]) == 0
     text = capsys.readouterr().out
     assert "ensemble of 2 perturbed runs over the model's uncertainty at 0.5 times the default" in text and "settle in the goal" in text
+    assert re.search(r"\d+% hold its mode", text)
     _robustness_through_the_command_line(plan_file, tmp_path, capsys, monkeypatch)
     # Beyond a fold: the reason, and the figure of the regions that shows it.
     beyond, figs = tmp_path / "p2.json", tmp_path / "figs2"

@@ -39,10 +39,15 @@ def test_an_ensemble_held_at_a_stable_bow_settles_there(chain):
     q = chain.configuration(3.0, 2.0, 0.3)
     traj = rotchain.Manipulator().time_parameterise([(q.r, q.omega, q.h)] * 2, hold=[3.0, 0.0])
     v = dynamic.verdict(model, q, traj, (3.0, 2.0, 0.3), (1.0, 3.0), runs=4)
-    assert v.passed and v.success == 1.0 and v.distance < 0.05 and (v.runs, v.links) == (4, 10)
+    assert v.passed and v.success == v.held == 1.0 and v.distance < 0.05 and (v.runs, v.links) == (4, 10)
     # The same hold judged against another configuration with other modes fails.
     other = chain.configuration(11.0, 1.0, 0.6)
     assert not dynamic.verdict(model, q, traj, (other.Lbar, other.Tbar, other.c), (1.0, 3.0), runs=2).passed
+    # Against a bow of the same mode but another shape, every run holds the mode and none settles.
+    wider = chain.configuration(3.0, 2.0, 0.6)
+    assert (wider.crossings, wider.lobes) == (q.crossings, q.lobes)
+    v = dynamic.verdict(model, q, traj, (3.0, 2.0, 0.6), (1.0, 3.0), runs=2)
+    assert v.held == 1.0 and v.success == 0.0 and v.distance > dynamic.NEAR
 
 
 def test_a_plan_keeps_its_dynamic_legs(tmp_path):

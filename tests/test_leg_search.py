@@ -64,6 +64,23 @@ def test_a_goal_must_hold_with_the_largest_friction_the_uncertainty_draws():
     assert stable(F) and not stable(S) and len(stable.known) == 2 and leg_search.StableGoals(model, None, 40)(S)
 
 
+def test_over_the_uncertainty_goals_are_ranked_by_their_damping_with_the_largest_friction(setting, chain):
+    atlas, _, _, mask = setting
+    model = rotchain.LumpedModel(chain, links=20, mass="rods")
+    fast = mask & (atlas.Lbar[:, None, None] >= 30.0)
+    stable = leg_search.StableGoals(model, rotchain.Uncertainty(), 20)
+    damping = stable.damping(atlas, fast)
+    assert np.isfinite(damping[fast]).all() and np.isinf(damping[~fast]).all() and len(stable.known) == fast.sum()
+    ranked = dynamic.goals(atlas, fast, damping=damping)
+    worst = [float(damping.ravel()[g]) for g in ranked]
+    assert worst == sorted(worst)
+    # The most damped S with the largest friction holds stably with it; the most damped
+    # without friction does not: the order changes, not only the set.
+    best, nominal = (atlas.point(np.unravel_index(g, atlas.shape)) for g in (ranked[0], dynamic.goals(atlas, fast)[0]))
+    assert stable(best) and not stable(nominal)
+    assert leg_search.StableGoals(model, None, 20).damping(atlas, fast) is atlas.lambda_max
+
+
 def test_the_search_spends_its_budget_in_simulated_seconds(setting, chain):
     atlas, robot, reach, mask = setting
     model = rotchain.LumpedModel(chain, links=20, mass="rods")

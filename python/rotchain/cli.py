@@ -356,7 +356,8 @@ def _ensemble(args: argparse.Namespace, model: LumpedModel, start: Configuration
     v = verdict(model, start, traj, goal, (t0, t1), args.runs, friction=friction, uncertainty=uncertainty, client=client)
     over = "the nominal model" if uncertainty is None else f"the model's uncertainty at {args.uncertainty:g} times the default"
     print(f"ensemble of {v.runs} perturbed runs over {over} ({v.links} links nominal): {v.success:.0%} settle in the {label} "
-          f"(in its mode {MODE_SHARE:.0%} of the time, within {NEAR:.0%} of its radius at the median); median distance {v.distance:.0%} of the radius")
+          f"(in its mode {MODE_SHARE:.0%} of the time, within {NEAR:.0%} of its radius at the median), {v.held:.0%} hold its mode; "
+          f"median distance {v.distance:.0%} of the radius")
 
 
 def _robustness(args: argparse.Namespace, model: LumpedModel, start: Configuration | Sequence[float], traj: Trajectory, holds: list[Hold],

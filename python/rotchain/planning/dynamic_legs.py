@@ -75,12 +75,16 @@ class Verdict:
         hold, in goal radii.
     runs, links : int
         The ensemble's size and the simulated links.
+    held : float
+        Share of the runs that spent the hold in the goal's mode (``MODE_SHARE`` of it),
+        near its shape or not.
     """
 
     success: float
     distance: float
     runs: int
     links: int
+    held: float
 
     @property
     def passed(self) -> bool:
@@ -148,33 +152,34 @@ def verdict(
                                 friction=friction, uncertainty=uncertainty, client=client)
     except ConvergenceError:
         # A perturbed run the integrator cannot follow is no leg that settles robustly.
-        return Verdict(0.0, float("inf"), runs, model.links)
-    settled, distances = run_outcomes(model.chain, ens, model.chain.configuration(float(goal[0]), float(goal[1]), float(goal[2])), window)
-    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links)
+        return Verdict(0.0, float("inf"), runs, model.links, 0.0)
+    held, settled, distances = run_outcomes(model.chain, ens, model.chain.configuration(float(goal[0]), float(goal[1]), float(goal[2])), window)
+    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links, float(np.mean(held)))
 
 
-def run_outcomes(chain: Chain, ens: Ensemble, goal: Configuration, window: tuple[float, float]) -> tuple[list[bool], list[float]]:
-    """For each run of ``ens`` (kept with its frames), whether it settled at ``goal`` (of
-    the nominal ``chain``; for a run that drew its model, at its own counterpart) during
-    ``window``, and its median distance from that shape in goal radii (inf for a run
-    without frames there, or pulled taut)."""
-    settled, distances = [], []
+def run_outcomes(chain: Chain, ens: Ensemble, goal: Configuration, window: tuple[float, float]) -> tuple[list[bool], list[bool], list[float]]:
+    """For each run of ``ens`` (kept with its frames), whether it spent ``window`` in the
+    mode of ``goal`` (of the nominal ``chain``; for a run that drew its model, of its own
+    counterpart), whether it settled there, and its median distance from that shape in
+    goal radii (inf for a run without frames there, or pulled taut)."""
+    held, settled, distances = [], [], []
     for run in ens.runs:
         try:
             target = run.counterpart(goal)
         except ValueError:
             # The drawn chain has no steady configuration at the goal's controls.
-            held = None
+            frames = None
         else:
-            held = window_frames(run.chain(chain), run, target, window)
-        if held is None:
+            frames = window_frames(run.chain(chain), run, target, window)
+        if frames is None:
+            held.append(False)
             settled.append(False)
             distances.append(float("inf"))
             continue
-        frames, d = held
-        distances.append(float(np.median(d)) / float(np.abs(target.rho).max()))
-        settled.append(float(np.mean(frames)) >= MODE_SHARE and distances[-1] <= NEAR)
-    return settled, distances
+        distances.append(float(np.median(frames[1])) / float(np.abs(target.rho).max()))
+        held.append(float(np.mean(frames[0])) >= MODE_SHARE)
+        settled.append(held[-1] and distances[-1] <= NEAR)
+    return held, settled, distances
 
 
 def window_frames(chain: Chain, run: EnsembleRun, target: Configuration, window: tuple[float, float]) -> tuple[NDArray[np.bool_], NDArray[np.float64]] | None:
@@ -203,13 +208,19 @@ def holds_stably(model: LumpedModel, goal: Sequence[float], uncertainty: Uncerta
     its links and, under ``uncertainty``, with the largest it draws. Joint damping first
     damps a whirl and then, past a bound that depends on the configuration, makes it
     unstable (the findings page), so a goal must hold at both ends of the range."""
+    return worst_lambda(model, goal, uncertainty, links) <= 1e-6
+
+
+def worst_lambda(model: LumpedModel, goal: Sequence[float], uncertainty: Uncertainty | None, links: int = 40) -> float:
+    """``lambda_max`` (1/s) of ``goal`` on ``model`` at ``links`` links: without friction
+    between the links or, under ``uncertainty``, with the largest it draws, whichever is
+    larger (:func:`holds_stably`)."""
     coarse = model.with_links(links)
-    if coarse.lambda_max(*goal) > 1e-6:
-        return False
-    if uncertainty is None or (uncertainty.bending_damping == 0 and uncertainty.coulomb == 0):
-        return True
+    lam = coarse.lambda_max(*goal)
+    if lam > 1e-6 or uncertainty is None or (uncertainty.bending_damping == 0 and uncertainty.coulomb == 0):
+        return lam
     rough = {**coarse.to_metadata(), "friction": list(uncertainty.largest_friction(links, model.chain.length).values())}
-    return bool(LumpedModel.from_metadata(rough).lambda_max(*goal) <= 1e-6)
+    return max(lam, LumpedModel.from_metadata(rough).lambda_max(*goal))
 
 
 def _slack(atlas: Atlas, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -236,16 +247,17 @@ def launches(atlas: Atlas, reach: NDArray[np.bool_], count: int = 8) -> list[int
     return [int(idx[k]) for k in sorted(best, key=lambda k: straight[k]) if straight[k] <= STRAIGHT]
 
 
-def goals(atlas: Atlas, mask: NDArray[np.bool_], count: tuple[int, int] = (12, 4)) -> list[int]:
+def goals(atlas: Atlas, mask: NDArray[np.bool_], count: tuple[int, int] = (12, 4), damping: NDArray[np.float64] | None = None) -> list[int]:
     """The most stable configuration in ``mask`` (with slack for the perturbed controls)
     in each cell of ``count[0]`` bands of rotation speed by ``count[1]`` bands of ``c``,
-    the most stable first. How robustly a dynamic leg ends in a goal varies across a
+    the most stable first, by ``damping`` (an array over the atlas's grid, 1/s; by default
+    its ``lambda_max``). How robustly a dynamic leg ends in a goal varies across a
     band far more than the goal's own damping does, so the goals cover the bands in
     ``c`` too."""
     idx = np.flatnonzero(_slack(atlas, mask).ravel())
     if idx.size == 0:
         return []
-    lam, omega, c = atlas.lambda_max.ravel()[idx], atlas.omega.ravel()[idx], np.broadcast_to(atlas.c, atlas.shape).ravel()[idx]
+    lam, omega, c = (atlas.lambda_max if damping is None else damping).ravel()[idx], atlas.omega.ravel()[idx], np.broadcast_to(atlas.c, atlas.shape).ravel()[idx]
     cells = np.digitize(omega, np.linspace(omega.min(), omega.max() + 1e-9, count[0] + 1)) * (count[1] + 2) \
         + np.digitize(c, np.linspace(c.min(), c.max() + 1e-9, count[1] + 1))
     best = [k[np.argmin(lam[k])] for k in (np.flatnonzero(cells == b) for b in np.unique(cells))]
@@ -262,17 +274,19 @@ def routes(robot: Manipulator, a: NDArray[np.float64], b: NDArray[np.float64]) -
     return [c for c in candidates if feasible_path(robot, c)]
 
 
-def candidates(atlas: Atlas, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], skip: Sequence[Point] = ()) -> list[DynamicLeg]:
+def candidates(atlas: Atlas, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], skip: Sequence[Point] = (),
+               damping: NDArray[np.float64] | None = None) -> list[DynamicLeg]:
     """The dynamic legs worth trying, from the launches in ``reach`` (less those in
     ``skip``) to the goals in ``mask``, in the order to try them: the most stable goals
-    first (a leg's transients stay, so a goal deep in its stable region is the likeliest
-    to hold them), and for each goal the shortest legs in control space first."""
+    first by ``damping`` (:func:`goals`; a leg's transients stay, so a goal deep in its
+    stable region is the likeliest to hold them), and for each goal the shortest legs in
+    control space first."""
     ctrl = lambda i: np.array([atlas.r.ravel()[i], atlas.omega.ravel()[i], atlas.h.ravel()[i]])  # noqa: E731
     shape = (len(atlas.Lbar), len(atlas.Tbar), len(atlas.c))
     point = lambda i: atlas.point(np.unravel_index(i, shape))  # noqa: E731
     scale = np.array([1e-2, 10.0, 1e-2])
     legs = []
-    for rank, g in enumerate(goals(atlas, mask)):
+    for rank, g in enumerate(goals(atlas, mask, damping=damping)):
         for a in (a for a in launches(atlas, reach) if point(a) not in skip):
             # The robot holds |r|: the goal's radius on the launch's side of the axis.
             target = ctrl(g) * np.array([np.sign(ctrl(a)[0]) * np.sign(ctrl(g)[0]), 1.0, 1.0])

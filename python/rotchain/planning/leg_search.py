@@ -151,15 +151,29 @@ class StableGoals:
 
     def __init__(self, model: LumpedModel, uncertainty: Uncertainty | None, links: int) -> None:
         self.model, self.uncertainty, self.links = model, uncertainty, links
-        self.known: dict[dyn.Point, bool] = {}
+        self.known: dict[dyn.Point, float] = {}
 
     def __call__(self, goal: dyn.Point) -> bool:
+        return self.uncertainty is None or self.worst(goal) <= 1e-6
+
+    def worst(self, goal: dyn.Point) -> float:
+        """The goal's :func:`~rotchain.planning.dynamic_legs.worst_lambda` (1/s)."""
         goal = tuple(float(v) for v in goal)  # type: ignore[assignment]
-        if self.uncertainty is None:
-            return True
         if goal not in self.known:
-            self.known[goal] = dyn.holds_stably(self.model, goal, self.uncertainty, self.links)
+            self.known[goal] = dyn.worst_lambda(self.model, goal, self.uncertainty, self.links)
         return self.known[goal]
+
+    def damping(self, atlas: Atlas, mask: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """The damping to rank the goals in ``mask`` by: the atlas's ``lambda_max`` or, under
+        an uncertainty, each goal's :meth:`worst` (inf outside ``mask``). With the largest
+        friction most S lose their stability, and the order of the rest changes: the
+        most damped without friction are not the most damped with it."""
+        if self.uncertainty is None:
+            return atlas.lambda_max
+        out = np.full(atlas.shape, np.inf)
+        for idx in map(tuple, np.argwhere(mask)):
+            out[idx] = self.worst(atlas.point(idx))
+        return out
 
 
 def child(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, int], step: float, rng: np.random.Generator) -> dyn.DynamicLeg | None:
@@ -224,7 +238,8 @@ def _search(atlas: Atlas, model: LumpedModel, screened: LumpedModel, robot: Mani
     best-scored legs."""
     seed, threads = judging.seed, judging.threads
     rng = np.random.default_rng(seed)
-    legs = _envelope_legs(atlas, screened, robot, reach, mask, mode, skip) + dyn.candidates(atlas, robot, reach, mask, skip)
+    damping = judging.stable.damping(atlas, mask)
+    legs = _envelope_legs(atlas, screened, robot, reach, mask, mode, skip) + dyn.candidates(atlas, robot, reach, mask, skip, damping)
     legs = [leg for leg in legs if judging.stable(leg.goal)]
     probed = _probe(screened, robot, _seeds(legs), hold, seed, threads, account)
     seeds = [s.leg for s in sorted(probed, key=lambda s: -s.score)[:SCREENED]]
