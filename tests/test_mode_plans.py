@@ -21,13 +21,17 @@ def default_atlas(tmp_path_factory):
     return path
 
 
-def ends_in_its_goal(chain, p, sim):
-    """Whether ``sim`` spends the plan's final hold in its goal's mode near its shape, as a
-    dynamic leg's ensembles judge it."""
-    goal = chain.configuration(*p.waypoints[-1])
-    hold = sim.t >= p.trajectory["t"][-1] - 5.0
+def holds_goal(chain, goal, sim, start):
+    """Whether ``sim`` spends the time from ``start`` (s) on in the configuration ``goal``'s
+    mode near its shape, as a dynamic leg's ensembles judge it."""
+    hold = sim.t >= start
     frames, d = goal_frames(chain, planar_modes(sim.positions[hold]), goal, NEAR)
     return frames.mean() >= MODE_SHARE and np.median(d) <= NEAR * np.abs(goal.rho).max()
+
+
+def ends_in_its_goal(chain, p, sim):
+    """Whether ``sim`` spends the plan's final 5 s hold in its goal's mode near its shape."""
+    return holds_goal(chain, chain.configuration(*p.waypoints[-1]), sim, p.trajectory["t"][-1] - 5.0)
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +78,6 @@ def test_rotchain_and_mujoco_agree_on_the_dynamic_leg_with_the_largest_friction(
     model = rotchain.LumpedModel.from_metadata(p.model).with_links(20)
     friction = rotchain.Uncertainty().largest_friction(20, model.chain.length)
     goal = model.chain.configuration(*p.waypoints[leg["waypoint"]])
-    hold = (float(traj["t"][-1]) - 5.0, float(traj["t"][-1]))
     for engine in ("rotchain", "mujoco"):
         sim = rotchain.simulate(model, leg["launch"], traj, output_dt=0.02, engine=engine, friction=friction)
-        inside = sim.t >= hold[0]
-        frames, d = goal_frames(model.chain, planar_modes(sim.positions[inside]), goal, NEAR)
-        assert frames.mean() >= MODE_SHARE and np.median(d) <= NEAR * np.abs(goal.rho).max(), engine
+        assert holds_goal(model.chain, goal, sim, float(traj["t"][-1]) - 5.0), engine

@@ -1,6 +1,7 @@
 """Ensembles over the model's uncertainty: the ranges and their checks, each run's draw,
 its own start and controls, the same runs in any share, and robustness curves."""
 
+import json
 import math
 
 import numpy as np
@@ -117,6 +118,10 @@ def test_robustness_curves(setup, tmp_path):
     curves.save(tmp_path / "r.json")
     again = type(curves).load(tmp_path / "r.json")
     assert again.curves == curves.curves and np.array_equal(again.settled, curves.settled) and again.runs == 2
+    for other in ({"format": "rotchain-plan"}, [1, 2]):
+        (tmp_path / "other.json").write_text(json.dumps(other))
+        with pytest.raises(ValueError, match="holds no robustness curves"):
+            type(curves).load(tmp_path / "other.json")
     path = plots.robustness(curves, str(tmp_path / "r.png"))
     assert (tmp_path / "r.png").stat().st_size > 10_000 and path.endswith("r.png")
     broken = type(curves)(curves.scales, curves.curves, np.array([[1.0, 0.5]] + [[1.0, 1.0]] * 6 + [[1.0, 0.0]]), curves.distance, 2)

@@ -104,7 +104,7 @@ class Robustness:
         """The curves :meth:`save` wrote."""
         with open(path) as fh:
             data = json.load(fh)
-        if data.get("format") != "rotchain-robustness":
+        if not isinstance(data, dict) or data.get("format") != "rotchain-robustness":
             raise ValueError(f"{str(path)!r} holds no robustness curves")
         distance = np.array(data["distance"], dtype=float)
         return cls(np.array(data["scales"], dtype=float), tuple(data["curves"]), np.array(data["settled"], dtype=float),
