@@ -39,6 +39,15 @@ def test_a_drawn_leg_keeps_its_launch_and_ends_at_its_goals_controls(setting):
     assert leg_search.child(atlas, parent, chain, ("lobes", 9), 1.0, rng) is None
 
 
+def test_a_leg_to_a_named_goal_keeps_it_and_moves_the_rest(setting):
+    atlas, robot, reach, mask = setting
+    parent = next(leg for leg in dynamic.candidates(atlas, robot, reach, mask) if len(leg.controls) == 3)
+    rng = np.random.default_rng(1)
+    for leg in (leg_search.child(atlas, parent, rotchain.Chain(), ("lobes", 2), 1.0, rng, exact=True) for _ in range(4)):
+        assert leg is not None and leg.goal == parent.goal and leg.controls[-1] == parent.controls[-1] and leg.controls[0] == parent.controls[0]
+        assert leg.controls[1] != parent.controls[1] and 1.0 <= leg.pace <= leg_search.SLOWEST
+
+
 def test_only_stable_goals_of_the_mode_are_admitted(setting, chain):
     atlas, robot, reach, mask = setting
     model = rotchain.LumpedModel(chain, links=20)
@@ -62,6 +71,21 @@ def test_a_goal_must_hold_with_the_largest_friction_the_uncertainty_draws():
     assert dynamic.holds_stably(model, S, None) and not dynamic.holds_stably(model, S, u)
     stable = leg_search.StableGoals(model, u, 40)
     assert stable(F) and not stable(S) and len(stable.known) == 2 and leg_search.StableGoals(model, None, 40)(S)
+
+
+def test_a_goal_of_a_mode_must_be_stable_in_nearly_every_model_the_uncertainty_draws():
+    # Of 20 drawn models at 40 links, the paper's [F] is unstable in 2 and the plan's S in
+    # 5, both with the draw's largest friction; an S at the fastest rotation in none.
+    model = rotchain.LumpedModel(rotchain.Chain(), links=20, mass="rods")
+    u = rotchain.Uncertainty()
+    F, S, fast = (39.959225280326194, 11.483388428284051, 0.9371602292335018), (34.598550591550065, 5.182457059351175, 0.9780481443840487), (40.0, 16.742, 0.828)
+    fine = model.with_links(40)
+    assert dynamic.stable_share(fine, F, u) == pytest.approx(0.9) and dynamic.stable_share(fine, S, u) == pytest.approx(0.75)
+    assert dynamic.stable_share(fine, fast, u) == 1.0 and dynamic.stable_share(fine, F, rotchain.Uncertainty.none(), draws=2) == 1.0
+    stable = leg_search.StableGoals(model, u, 40)
+    # [F] holds with the largest friction, and yet not in enough of the draws.
+    assert stable(F) and not stable.robust(F) and stable.robust(fast) and not stable.robust(S)
+    assert len(stable.shares) == 2 and leg_search.StableGoals(model, None, 40).robust(F)
 
 
 def test_over_the_uncertainty_goals_are_ranked_by_their_damping_with_the_largest_friction(setting, chain):

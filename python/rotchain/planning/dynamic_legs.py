@@ -219,8 +219,33 @@ def worst_lambda(model: LumpedModel, goal: Sequence[float], uncertainty: Uncerta
     lam = coarse.lambda_max(*goal)
     if lam > 1e-6 or uncertainty is None or (uncertainty.bending_damping == 0 and uncertainty.coulomb == 0):
         return lam
-    rough = {**coarse.to_metadata(), "friction": list(uncertainty.largest_friction(links, model.chain.length).values())}
-    return max(lam, LumpedModel.from_metadata(rough).lambda_max(*goal))
+    rough = coarse.with_friction(uncertainty.largest_friction(links, model.chain.length))
+    return max(lam, rough.lambda_max(*goal))
+
+
+#: How many models :func:`stable_share` draws, and the share of them in which a goal of the
+#: search over an uncertainty must be stable: a goal that the uncertainty makes unstable in
+#: one run in ten leaves no leg into it a margin over ``SETTLE_SHARE``.
+GOAL_DRAWS, GOAL_STABLE = 20, 0.95
+
+
+def stable_share(model: LumpedModel, goal: Sequence[float], uncertainty: Uncertainty, draws: int = GOAL_DRAWS, seed: int = 0) -> float:
+    """The share of ``draws`` models drawn from ``uncertainty`` (as an ensemble's runs draw
+    them from ``model``, with their friction) in which ``goal``'s counterpart, the
+    configuration at its controls, is stable; a drawn chain with none there counts as
+    unstable. It is the largest friction with the least air that makes goals unstable,
+    and at that corner of the default ranges none of the default atlas's second-mode goals
+    is stable: what a leg's ensemble meets is how often the draws come near it."""
+    q = model.chain.configuration(float(goal[0]), float(goal[1]), float(goal[2]))
+    stable = 0
+    for k in range(draws):
+        drawn = uncertainty.draw(model, seed, k)
+        try:
+            p = drawn.counterpart(q)
+        except ValueError:
+            continue
+        stable += drawn.model.with_friction(drawn.friction).lambda_max(p.Lbar, p.Tbar, p.c) <= 1e-6
+    return stable / draws
 
 
 def _slack(atlas: Atlas, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:

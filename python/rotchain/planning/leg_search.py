@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from itertools import islice
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -146,15 +147,28 @@ def admissible(model: LumpedModel, robot: Manipulator, mode: tuple[str, int], le
 
 class StableGoals:
     """Which goals hold stably with and without the largest friction of an uncertainty
-    (:func:`~rotchain.planning.dynamic_legs.holds_stably`), each goal judged once; without
-    an uncertainty, every goal the atlas holds stable."""
+    (:func:`~rotchain.planning.dynamic_legs.holds_stably`), and which also in nearly every
+    model it draws (:meth:`robust`), each goal judged once; without an uncertainty, every
+    goal the atlas holds stable."""
 
     def __init__(self, model: LumpedModel, uncertainty: Uncertainty | None, links: int) -> None:
         self.model, self.uncertainty, self.links = model, uncertainty, links
         self.known: dict[dyn.Point, float] = {}
+        self.shares: dict[dyn.Point, float] = {}
 
     def __call__(self, goal: dyn.Point) -> bool:
         return self.uncertainty is None or self.worst(goal) <= 1e-6
+
+    def robust(self, goal: dyn.Point) -> bool:
+        """Whether ``goal`` holds stably and, under an uncertainty, is stable in
+        ``GOAL_STABLE`` of the models drawn from it
+        (:func:`~rotchain.planning.dynamic_legs.stable_share`, at the final ensemble's links)."""
+        if self.uncertainty is None or not self(goal):
+            return self(goal)
+        goal = tuple(float(v) for v in goal)  # type: ignore[assignment]
+        if goal not in self.shares:
+            self.shares[goal] = dyn.stable_share(self.model.with_links(self.links), goal, self.uncertainty)
+        return self.shares[goal] >= dyn.GOAL_STABLE
 
     def worst(self, goal: dyn.Point) -> float:
         """The goal's :func:`~rotchain.planning.dynamic_legs.worst_lambda` (1/s)."""
@@ -176,13 +190,27 @@ class StableGoals:
         return out
 
 
-def child(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, int], step: float, rng: np.random.Generator) -> dyn.DynamicLeg | None:
-    """A leg drawn around ``parent``: its goal's controls, its intermediate controls and
-    its pace moved by normal steps of ``step`` times their scales (``GOAL_SCALE``,
-    ``VIA_SCALE``). The new goal is the configuration of ``mode`` at the moved controls
-    (the inverse map gives every one) nearest the parent's goal in the atlas's cube; None
-    when the controls admit none inside it. The last control is the goal's, on the
-    launch's side of the axis."""
+def child(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, int], step: float, rng: np.random.Generator,
+          exact: bool = False) -> dyn.DynamicLeg | None:
+    """A leg drawn around ``parent``: its intermediate controls and its pace moved by normal
+    steps of ``step`` times their scales (``VIA_SCALE``) and, unless ``exact`` (a goal
+    the leg must end at as it is), its goal's controls too (``GOAL_SCALE``); the new goal
+    is then the configuration of ``mode`` at the moved controls nearest the parent's goal
+    (:func:`moved_goal`). None when the controls admit none inside the atlas's cube."""
+    moved = (parent.goal, parent.controls[-1]) if exact else moved_goal(atlas, parent, chain, mode, step, rng)
+    if moved is None:
+        return None
+    vias = [tuple(float(v) for v in np.asarray(c) + step * VIA_SCALE * rng.standard_normal(3)) for c in parent.controls[1:-1]]
+    pace = float(np.clip(parent.pace * np.exp(0.3 * step * rng.standard_normal()), 1.0, SLOWEST))
+    return dyn.DynamicLeg(parent.launch, moved[0], [parent.controls[0], *vias, moved[1]], pace)
+
+
+def moved_goal(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, int], step: float,
+               rng: np.random.Generator) -> tuple[dyn.Point, tuple[float, ...]] | None:
+    """The goal of a leg drawn around ``parent`` and its signed controls: the parent's goal
+    controls moved by normal steps of ``step`` times ``GOAL_SCALE``, and the configuration
+    of ``mode`` at them (the inverse map gives every one) nearest the parent's goal in the
+    atlas's cube, on the launch's side of the axis; None when they admit none inside it."""
     side = np.sign(parent.controls[0][0]) or 1.0
     r, omega, h = np.abs(parent.controls[-1]) + step * GOAL_SCALE * rng.standard_normal(3)
     omega = float(np.clip(omega, atlas.omega.min(), atlas.omega.max()))
@@ -193,21 +221,22 @@ def child(atlas: Atlas, parent: dyn.DynamicLeg, chain: Chain, mode: tuple[str, i
     if not found:
         return None
     q = min(found, key=lambda q: float(np.linalg.norm((np.array([q.Lbar, q.Tbar, q.c]) - parent.goal) / spans)))
-    vias = [tuple(float(v) for v in np.asarray(c) + step * VIA_SCALE * rng.standard_normal(3)) for c in parent.controls[1:-1]]
-    pace = float(np.clip(parent.pace * np.exp(0.3 * step * rng.standard_normal()), 1.0, SLOWEST))
-    return dyn.DynamicLeg(parent.launch, (q.Lbar, q.Tbar, q.c), [parent.controls[0], *vias, (side * abs(q.r), q.omega, q.h)], pace)
+    return (q.Lbar, q.Tbar, q.c), (side * abs(q.r), q.omega, q.h)
 
 
 def search(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_], mode: tuple[str, int],
            hold: float = 5.0, runs: int = 20, links: Sequence[int] = (20, 40), budget: float = 20_000.0, seed: int = 0, threads: int | None = None,
-           skip: Sequence[dyn.Point] = (), progress: bool = False, uncertainty: Uncertainty | None = None) -> tuple[dyn.DynamicLeg | None, Budget]:
+           skip: Sequence[dyn.Point] = (), progress: bool = False, uncertainty: Uncertainty | None = None,
+           exact: bool = False) -> tuple[dyn.DynamicLeg | None, Budget]:
     """A dynamic leg from a launch in ``reach`` (less those in ``skip``) to a stable
     configuration of ``mode`` (``("lobes", k)`` or ``("crossings", k)``) near the goals
-    in ``mask``, that passes the full ensembles of ``runs`` runs at ``links[0]`` links and
-    again at ``links[1]``, the last with each run drawing its model from ``uncertainty``
-    (its goal stable with and without that uncertainty's largest friction), found within
-    ``budget`` simulated seconds (with a progress bar when ``progress``). Returns the leg
-    (None when none was found) and the budget's account."""
+    in ``mask`` (with ``exact``, at one of those goals itself), that passes the full
+    ensembles of ``runs`` runs at ``links[0]`` links and again at ``links[1]``, the last
+    with each run drawing its model from ``uncertainty``, found within ``budget``
+    simulated seconds (with a progress bar when ``progress``). Under an uncertainty the
+    goal holds stably with and without its largest friction and, unless ``exact``, in
+    nearly every model it draws (:meth:`StableGoals.robust`). Returns the leg (None when
+    none was found) and the budget's account."""
     from tqdm.auto import tqdm
 
     if not (np.isfinite(budget) and budget >= 0):
@@ -216,7 +245,7 @@ def search(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: NDArray[
     with tqdm(total=round(budget), unit="sim s", desc="dynamic legs", disable=not progress) as bar:
         account = Budget(float(budget), bar=bar)
         judging = Judging(runs, tuple(links), checked_seed(seed), threads, uncertainty, StableGoals(model, uncertainty, links[-1]))
-        return _search(atlas, model, screened, robot, reach, mask, mode, hold, judging, skip, account)
+        return _search(atlas, model, screened, robot, reach, mask, mode, hold, judging, skip, account, exact)
 
 
 @dataclass(frozen=True)
@@ -233,16 +262,20 @@ class Judging:
 
 
 def _search(atlas: Atlas, model: LumpedModel, screened: LumpedModel, robot: Manipulator, reach: NDArray[np.bool_], mask: NDArray[np.bool_],
-            mode: tuple[str, int], hold: float, judging: Judging, skip: Sequence[dyn.Point], account: Budget) -> tuple[dyn.DynamicLeg | None, Budget]:
+            mode: tuple[str, int], hold: float, judging: Judging, skip: Sequence[dyn.Point], account: Budget,
+            exact: bool) -> tuple[dyn.DynamicLeg | None, Budget]:
     """:func:`search`'s loop: the atlas's seeds first, then generations around the
-    best-scored legs."""
+    best-scored legs (their goals kept when ``exact``)."""
     seed, threads = judging.seed, judging.threads
     rng = np.random.default_rng(seed)
     damping = judging.stable.damping(atlas, mask)
-    legs = _envelope_legs(atlas, screened, robot, reach, mask, mode, skip) + dyn.candidates(atlas, robot, reach, mask, skip, damping)
+    envelope = [] if exact else _envelope_legs(atlas, screened, robot, reach, mask, mode, skip)
+    legs = envelope + dyn.candidates(atlas, robot, reach, mask, skip, damping)
     legs = [leg for leg in legs if judging.stable(leg.goal)]
     probed = _probe(screened, robot, _seeds(legs), hold, seed, threads, account)
-    seeds = [s.leg for s in sorted(probed, key=lambda s: -s.score)[:SCREENED]]
+    # A goal the user named is tried as it is; a mode's goals must hold in nearly every draw.
+    robust = judging.stable if exact else judging.stable.robust
+    seeds = list(islice((s.leg for s in sorted(probed, key=lambda s: -s.score) if robust(s.leg.goal)), SCREENED))
     pool: list[Scored] = []
     step = STEP
     while account.left() and (seeds or pool):
@@ -255,8 +288,8 @@ def _search(atlas: Atlas, model: LumpedModel, screened: LumpedModel, robot: Mani
             break
         else:
             parents = _parents(pool)
-            drawn = (child(atlas, parents[i % len(parents)].leg, model.chain, mode, step, rng) for i in range(CHILDREN))
-            batch = [leg for leg in drawn if leg is not None and admissible(screened, robot, mode, leg, judging.stable)]
+            drawn = (child(atlas, parents[i % len(parents)].leg, model.chain, mode, step, rng, exact) for i in range(CHILDREN))
+            batch = [leg for leg in drawn if leg is not None and admissible(screened, robot, mode, leg, robust)]
         for leg in batch:
             if not account.left():
                 break

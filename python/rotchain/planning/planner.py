@@ -39,7 +39,7 @@ from .lazy_search import LazySearch
 from .options import DynamicSearch, Options, dynamic_search
 from .plans import Plan
 from .stitching import append, join
-from .targets import CutOff, Target, goal_candidates, goal_mask, mode_of, resolve
+from .targets import CutOff, Mode, Target, goal_candidates, goal_mask, mode_of, resolve
 
 if TYPE_CHECKING:
     from ..stability.atlas import Atlas
@@ -84,8 +84,9 @@ def plan(atlas: Atlas, start: Target, goal: Target | list[Target], robot: Manipu
     ``runs`` rod simulations at ``dynamic_links[0]`` links, and again at
     ``dynamic_links[1]``, each run drawing its model from ``uncertainty`` if given (a
     :class:`~rotchain.Uncertainty`; by default the nominal model), shows settling in the
-    goal (then a goal stable with and without that uncertainty's largest friction),
-    searched in the continuous controls
+    goal (then a goal stable with and without that uncertainty's largest friction), at a
+    goal given as ``(Lbar, Tbar, c)`` itself and at a mode's goal anywhere of the mode near
+    its most stable configurations, searched in the continuous controls
     (:mod:`rotchain.planning.leg_search`) within ``budget`` simulated seconds, with a progress bar
     when ``progress``.
     Dynamic planning needs an atlas of at least 20 links: fewer misjudge the small ``Tbar``
@@ -167,7 +168,7 @@ def _via_dynamic_leg(p: _Planning, start: Target, goals: list[Target], k: int, r
     for _ in range(LAUNCH_ATTEMPTS):
         leg, account = leg_search.search(p.atlas, p.model, p.robot, reach, mask, mode, hold=options.hold, seed=options.seed, threads=options.threads, skip=skip,
                                          runs=search["runs"], links=search["links"], budget=max(0.0, search["budget"] - spent), progress=search["progress"],
-                                         uncertainty=search["uncertainty"])
+                                         uncertainty=search["uncertainty"], exact=not isinstance(goals[k], Mode))
         spent, legs, best = spent + account.spent, legs + account.legs, max(best, account.best)
         if leg is None:
             return Plan.failed(f"goal {k + 1} {cut}, and none of the {legs} dynamic legs tried ({spent:.0f} simulated seconds) settled there in "

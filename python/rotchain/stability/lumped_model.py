@@ -187,6 +187,15 @@ class LumpedModel:
         links = count("links", links, 2)
         return LumpedModel(self.chain, links, self.stiffness * links / self.links, self.air, self.equilibrium_kind, self.eigensolver, self.mass, self.friction)
 
+    def with_friction(self, friction: JointFriction | None) -> LumpedModel:
+        """The same chain with ``friction`` between its links (None: none).
+
+        >>> from rotchain import Chain, JointFriction
+        >>> LumpedModel(Chain(), links=10).with_friction(JointFriction(damping=1e-6)).friction.damping
+        1e-06
+        """
+        return LumpedModel(self.chain, self.links, self.stiffness, self.air, self.equilibrium_kind, self.eigensolver, self.mass, friction)
+
     def to_metadata(self) -> ModelMetadata:
         """The model as plain data (JSON-ready): how an atlas's metadata records the model
         it was made with, and what :meth:`from_metadata` rebuilds it from.
