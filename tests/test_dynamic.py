@@ -22,6 +22,12 @@ def test_routes_keep_the_top_off_the_robots_base():
     paths = dynamic.routes(robot, straight, s_shape)
     assert paths and all(len(p) == 3 and dynamic.feasible_path(robot, p) for p in paths)
     assert all(abs(p[1][0]) >= abs(s_shape[0]) for p in paths)
+    # On the way to an intermediate control the top comes down as far as the speed goes up,
+    # or twice as far (both as shares of the way to the goal), where that is feasible.
+    slow, open_s = np.array([0.0014, 11.19, 0.4987]), np.array([0.0064, 28.0, 0.4355])
+    vias = [p[1] for p in dynamic.routes(robot, slow, open_s) if len(p) == 3]
+    up, down = ([(v[k] - slow[k]) / (open_s[k] - slow[k]) for v in vias] for k in (1, 2))
+    assert sorted({round(d / u, 9) for u, d in zip(up, down)}) == [1.0, 2.0]
 
 
 def test_a_slower_pace_stretches_the_leg_and_keeps_the_hold():
@@ -75,10 +81,12 @@ def test_a_joined_leg_keeps_the_pace_it_was_judged_at(chain):
                            "h": np.full(2, launch.h), "r_dot": np.zeros(2), "omega_dot": np.zeros(2), "h_dot": np.zeros(2), "waypoint_times": np.array([0.0])}, None)
     controls = [(launch.r, launch.omega, launch.h), (0.0126, 15.89, 0.4648)]
     for pace in (1.0, 1.5):
-        leg = dynamic.DynamicLeg((6.0, 1.475, 0.188), (39.0, 9.918, 0.948), controls, pace)
+        leg = dynamic.DynamicLeg((6.0, 1.475, 0.188), (39.0, 9.918, 0.948), controls, pace, [dynamic.Verdict(0.9, 0.2, 20, 40, 0.95)])
         joined = join(before, leg, robot, 5.0)
         alone = dynamic.leg_trajectory(robot, controls, 5.0, pace)
         assert joined.trajectory["t"][-1] == pytest.approx(1.0 + alone["t"][-1]) and joined.dynamic[0]["pace"] == pace
+        # The plan keeps every part of the verdict.
+        assert joined.dynamic[0]["verdicts"] == [{"success": 0.9, "distance": 0.2, "runs": 20, "links": 40, "held": 0.95}]
 
 
 def test_where_quasi_static_legs_fail_short_of_a_goal_a_dynamic_leg_is_sought(chain):

@@ -1,5 +1,7 @@
 """The search for dynamic legs in the continuous controls."""
 
+from collections import Counter
+
 import numpy as np
 import pytest
 
@@ -46,6 +48,18 @@ def test_a_leg_to_a_named_goal_keeps_it_and_moves_the_rest(setting):
     for leg in (leg_search.child(atlas, parent, rotchain.Chain(), ("lobes", 2), 1.0, rng, exact=True) for _ in range(4)):
         assert leg is not None and leg.goal == parent.goal and leg.controls[-1] == parent.controls[-1] and leg.controls[0] == parent.controls[0]
         assert leg.controls[1] != parent.controls[1] and 1.0 <= leg.pace <= leg_search.SLOWEST
+
+
+def test_probes_spread_over_the_routes_when_the_pairs_are_few(setting):
+    atlas, robot, reach, mask = setting
+    legs = [leg for leg in dynamic.candidates(atlas, robot, reach, mask) if leg.pace == 1.0]
+    per_pair = lambda seeds: max(Counter((leg.launch, leg.goal) for leg in seeds).values())  # noqa: E731
+    # Many goals: the first two routes of each pair; one goal: up to PROBES routes in all.
+    assert per_pair(leg_search._seeds(legs)) == leg_search.PROBES_PER_PAIR
+    one = [leg for leg in legs if leg.goal == legs[0].goal]
+    launches = len({leg.launch for leg in one})
+    each = leg_search.PROBES // launches
+    assert leg_search._seeds(one) == [leg for k, leg in enumerate(one) if sum(o.launch == leg.launch for o in one[:k]) < each]
 
 
 def test_only_stable_goals_of_the_mode_are_admitted(setting, chain):

@@ -286,7 +286,8 @@ def _plan(args: argparse.Namespace) -> int:
     def leg(k: int) -> str:
         if k in dynamic:
             v = dynamic[k]["verdicts"][-1]
-            return f"dynamic: {v['success']:.0%} of {v['runs']} runs settle at {v['links']} links"
+            held = f", {v['held']:.0%} hold its mode" if "held" in v else ""
+            return f"dynamic: {v['success']:.0%} of {v['runs']} runs settle at {v['links']} links{held}"
         return "" if k == 0 else f"{result.edge_lambda[k - 1]:.2e}"
 
     rows = [[name, f"{w[0]:.3f}", f"{w[1]:.3f}", f"{w[2]:.3f}", "goal" if k in result.goals else "", leg(k)]

@@ -39,8 +39,9 @@ if TYPE_CHECKING:
     from ..stability.atlas import Atlas
 
 #: Legs probed first, by one perturbed run each: the first few of the candidates from
-#: each launch to each goal.
-PROBES_PER_PAIR = 2
+#: each launch to each goal, at least ``PROBES_PER_PAIR`` and, where there are few pairs
+#: (a goal given as a configuration), as many as make ``PROBES`` in all.
+PROBES_PER_PAIR, PROBES = 2, 64
 #: Goals on the robot's envelope: at this many rotation speeds and heights, the
 #: configurations of the mode at this share of the largest radius the robot holds there.
 ENVELOPE_SPEEDS, ENVELOPE_HEIGHTS, ENVELOPE_SHARE = 8, 5, 0.98
@@ -378,14 +379,17 @@ def _envelope_legs(atlas: Atlas, model: LumpedModel, robot: Manipulator, reach: 
 
 
 def _seeds(candidates: list[dyn.DynamicLeg]) -> list[dyn.DynamicLeg]:
-    """The first ``PROBES_PER_PAIR`` of the atlas's candidate legs at the robot's pace
-    from each launch to each goal, in the candidates' order (the most stable goals first,
-    the shortest legs to each first)."""
+    """The first of the atlas's candidate legs at the robot's pace from each launch to each
+    goal (``PROBES_PER_PAIR``, or more where the pairs are few: ``PROBES``), in the
+    candidates' order (the most stable goals first, the shortest legs to each first)."""
+    paced = [leg for leg in candidates if leg.pace == 1.0]
+    pairs = {(leg.launch, leg.goal) for leg in paced}
+    each = max(PROBES_PER_PAIR, PROBES // max(1, len(pairs)))
     taken: dict[tuple[dyn.Point, dyn.Point], int] = {}
     seeds = []
-    for leg in (leg for leg in candidates if leg.pace == 1.0):
+    for leg in paced:
         pair = (leg.launch, leg.goal)
-        if taken.get(pair, 0) < PROBES_PER_PAIR:
+        if taken.get(pair, 0) < each:
             taken[pair] = taken.get(pair, 0) + 1
             seeds.append(leg)
     return seeds

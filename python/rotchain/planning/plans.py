@@ -7,7 +7,7 @@ import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, TypedDict
+from typing import TYPE_CHECKING, Any, NotRequired, TypedDict
 
 import numpy as np
 
@@ -15,6 +15,7 @@ from ..simulation.trajectory import Trajectory
 
 if TYPE_CHECKING:
     import networkx as nx
+    from typing_extensions import NotRequired
 
 #: The version of the plan files written. Version 3 records the whole model
 #: (:meth:`~rotchain.LumpedModel.to_metadata`), its link masses and eigensolver included;
@@ -33,6 +34,8 @@ class VerdictRecord(TypedDict):
     distance: float
     runs: int
     links: int
+    #: Not in plans written before the verdicts kept it.
+    held: NotRequired[float]
 
 
 class DynamicRecord(TypedDict):

@@ -23,7 +23,7 @@ def join(before: Plan, leg: DynamicLeg, robot: Manipulator, hold: float) -> Plan
     trajectory = before.trajectory.append(leg_columns)
     waypoints = list(before.waypoints) + [leg.goal]
     record: DynamicRecord = {"waypoint": len(waypoints) - 1, "launch": list(leg.launch), "controls": [list(c) for c in leg.controls], "pace": leg.pace,
-                             "verdicts": [{"success": v.success, "distance": v.distance, "runs": v.runs, "links": v.links} for v in leg.verdicts]}
+                             "verdicts": [{"success": v.success, "distance": v.distance, "runs": v.runs, "links": v.links, "held": v.held} for v in leg.verdicts]}
     return Plan(waypoints, list(before.goals[:-1]) + [len(waypoints) - 1], list(before.edge_lambda) + [float("nan")], trajectory, before.graph,
                 None, before.model, list(before.dynamic) + [record])
 
