@@ -7,7 +7,7 @@ import json
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, NotRequired, TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
@@ -34,7 +34,7 @@ class VerdictRecord(TypedDict):
     distance: float
     runs: int
     links: int
-    #: Not in plans written before the verdicts kept it.
+    #: Absent from plan files of earlier versions.
     held: NotRequired[float]
 
 
