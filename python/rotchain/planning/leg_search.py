@@ -164,8 +164,10 @@ class StableGoals:
         """Whether ``goal`` holds stably and, under an uncertainty, is stable in
         ``GOAL_STABLE`` of the models drawn from it
         (:func:`~rotchain.planning.dynamic_legs.stable_share`, at the final ensemble's links)."""
-        if self.uncertainty is None or not self(goal):
-            return self(goal)
+        if not self(goal):
+            return False
+        if self.uncertainty is None:
+            return True
         goal = tuple(float(v) for v in goal)  # type: ignore[assignment]
         if goal not in self.shares:
             self.shares[goal] = dyn.stable_share(self.model.with_links(self.links), goal, self.uncertainty)
