@@ -102,6 +102,13 @@ def test_a_goal_of_a_mode_must_be_stable_in_nearly_every_model_the_uncertainty_d
     assert len(stable.shares) == 2 and leg_search.StableGoals(model, None, 40).robust(F)
 
 
+@pytest.mark.parametrize("kwargs, name", [({"draws": 0}, "draws"), ({"draws": 2.5}, "draws"), ({"seed": -1}, "seed")])
+def test_a_bad_number_of_draws_or_seed_is_refused(kwargs, name):
+    model = rotchain.LumpedModel(rotchain.Chain(), links=10)
+    with pytest.raises(ValueError, match=name):
+        dynamic.stable_share(model, (40.0, 16.742, 0.828), rotchain.Uncertainty(), **kwargs)
+
+
 def test_over_the_uncertainty_goals_are_ranked_by_their_damping_with_the_largest_friction(setting, chain):
     atlas, _, _, mask = setting
     model = rotchain.LumpedModel(chain, links=20, mass="rods")

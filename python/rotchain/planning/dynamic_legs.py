@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._checks import count
+from .._checks import seed as checked_seed
 from .._core import ConvergenceError
 from ..kinematics.configuration import Configuration
 from ..manipulator import Manipulator
@@ -236,6 +238,7 @@ def stable_share(model: LumpedModel, goal: Sequence[float], uncertainty: Uncerta
     unstable. It is the largest friction with the least air that makes goals unstable,
     and at that corner of the default ranges none of the default atlas's second-mode goals
     is stable: what a leg's ensemble meets is how often the draws come near it."""
+    draws, seed = count("draws", draws, 1), checked_seed(seed)
     q = model.chain.configuration(float(goal[0]), float(goal[1]), float(goal[2]))
     stable = 0
     for k in range(draws):
