@@ -295,8 +295,8 @@ def goals(atlas: Atlas, mask: NDArray[np.bool_], count: tuple[int, int] = (12, 4
 def routes(robot: Manipulator, a: NDArray[np.float64], b: NDArray[np.float64]) -> list[list[NDArray[np.float64]]]:
     """Feasible control paths from ``a`` to ``b`` (signed controls): straight, or through
     one control that opens the radius out first (as the paper's route did, keeping the
-    top off the robot's base while the chain comes down), a third or half of the way to
-    the goal's rotation speed, the top as far on its way down or twice as far: how much
+    top off the robot's base while the chain comes down), 0.3 or 0.5 of the way to the
+    goal's rotation speed, the top as far on its way down or twice as far: how much
     slack the chain has when it spins up decides whether it opens into the new mode, and
     the ensembles, not this list, tell which suits."""
     r_out = np.sign(b[0]) * max(abs(a[0]), abs(b[0])) * np.array([1.0, 1.5, 2.0])
