@@ -2,14 +2,20 @@
 //! the top's acceleration as input, and runs with the loop closed.
 
 use super::convert::{rows3, rows3_array, run_dict, run_inputs};
-use super::errors::{compute, internal};
+use super::errors::{compute, internal, on_threads, to_py};
+use crate::error::Error;
 use super::lumped::{friction_of, PyLumpedModel};
 use crate::control::closed_loop::{simulate_closed, Discrete, Limits, Sensing};
+use crate::control::feedback::Check;
+use crate::control::held_atlas::{held_sweep, LoopDesign};
+use crate::control::kalman::Noise;
+use crate::control::lqr::Weights;
 use crate::control::plant::plant;
+use crate::control::sampled::Sampling;
 use crate::simulation::simulator::Settings;
 use faer::Mat;
 use numpy::ndarray::{Array2, ShapeBuilder};
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -70,6 +76,50 @@ impl PyLumpedModel {
         d.set_item("command", rows(&out.command)?.into_pyarray(py))?;
         d.set_item("saturated", out.saturated.unwrap_or(f64::NAN))?;
         d.set_item("lost", out.lost.unwrap_or(f64::NAN))?;
+        Ok(d)
+    }
+
+    /// The default loop designed and checked at each row `(Lbar, Tbar, c)` of
+    /// `configurations`: its sampling (`rate` Hz, `latency` s), `weights` `(node, top,
+    /// acceleration)` (m, m, m/s^2), markers at `arc_length` with `noise` `(markers, top,
+    /// disturbance)` (m, m, m/s^2), checked on the `"full"` or `"reduced"` plant, and with
+    /// `margin` `(longest, resolution)` (s) the extra latency each held one survives. Arrays
+    /// `growth` (1/s) and `margin` (s), NaN where no loop could be designed (the reasons in
+    /// `failures`, one per configuration, empty where it was designed) or no margin asked;
+    /// on `threads` threads (`None`: all).
+    #[pyo3(signature = (configurations, rate, latency, weights, arc_length, noise, check, margin=None, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn held_sweep<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, rate: f64, latency: f64, weights: (f64, f64, f64), arc_length: Vec<f64>,
+                       noise: (f64, f64, f64), check: &str, margin: Option<(f64, f64)>, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+        let check = match check {
+            "full" => Check::Full,
+            "reduced" => Check::Reduced,
+            other => return Err(to_py(Error::UnknownName { name: "check", value: other.into(), allowed: vec!["full", "reduced"] })),
+        };
+        let q = configurations.as_array();
+        if q.ncols() != 3 {
+            return Err(to_py(Error::InvalidParameter { name: "configurations", value: q.ncols() as f64, allowed: "3 columns (Lbar, Tbar, c)".into() }));
+        }
+        let rows: Vec<[f64; 3]> = q.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+        let model = self.inner;
+        let out = compute(py, || {
+            let design = LoopDesign {
+                sampling: Sampling::new(rate, latency)?,
+                weights: Weights::new(weights.0, weights.1, weights.2)?,
+                arc_length: arc_length.clone(),
+                noise: Noise::new(noise.0, noise.1, noise.2)?,
+                check,
+                margin,
+            };
+            on_threads(threads, || held_sweep(&model, &rows, &design))
+        })?;
+        let growth: Vec<f64> = out.iter().map(|h| h.as_ref().map_or(f64::NAN, |h| h.growth)).collect();
+        let margins: Vec<f64> = out.iter().map(|h| h.as_ref().ok().and_then(|h| h.margin).unwrap_or(f64::NAN)).collect();
+        let failures: Vec<String> = out.iter().map(|h| h.as_ref().err().map(|e| e.to_string()).unwrap_or_default()).collect();
+        let d = PyDict::new(py);
+        d.set_item("growth", PyArray1::from_vec(py, growth))?;
+        d.set_item("margin", PyArray1::from_vec(py, margins))?;
+        d.set_item("failures", failures)?;
         Ok(d)
     }
 }

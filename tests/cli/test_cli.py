@@ -333,7 +333,8 @@ def test_control_over_an_atlas(tmp_path, capsys):
 
     model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
     rotchain.sweep(model, [3.0, 11.0], [1.0], [0.6], progress=False).save(tmp_path / "atlas.h5")
-    out = tmp_path / "held.npz"
+    out = tmp_path / "held.h5"
     assert main(["control", "--atlas", str(tmp_path / "atlas.h5"), "--quiet", "-o", str(out), "--figures", str(tmp_path / "figs")]) == 0
     printed = capsys.readouterr().out
-    assert "held by the loop: 100.0% of the grid, stable alone: 50.0%" in printed and (tmp_path / "figs" / "held_region.png").is_file()
+    assert "stable: 50.0% of the grid, held by the closed loop: 100.0%" in printed and (tmp_path / "figs" / "held_region.png").is_file()
+    assert "0 configurations without one" in printed and rotchain.Atlas.load(out).held.all()

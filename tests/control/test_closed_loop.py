@@ -88,25 +88,3 @@ def test_bad_input_is_refused(s_loop):
         s_loop.delay_margin(step=0.0)
     with pytest.raises(ValueError, match="not both"):
         hold(s_loop, duration=0.1, model=rotchain.LumpedModel(rotchain.Chain(), links=40, mass="rods"), draw=rotchain.Uncertainty().draw(s_loop.controller.plant.model, 0, 0))
-
-
-def test_the_closed_loop_atlas_holds_what_the_open_loop_cannot(tmp_path):
-    from rotchain import plots
-    from rotchain.control.held_atlas import HeldAtlas, held_atlas
-
-    model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
-    atlas = rotchain.sweep(model, [3.0, 11.0], [1.0, 2.0], [0.3, 0.6, 0.99], progress=False)
-    held = held_atlas(atlas, margins=True, progress=False)
-    # The S at (11, 1, 0.6) grows alone and is held; every configuration stable alone is held too.
-    s = (1, 0, 1)
-    assert not atlas.stable[s] and held.held[s] and held.margin[s] > 0.005
-    assert held.held[atlas.stable].all() and held.held.sum() > atlas.stable.sum()
-    path = tmp_path / "held.npz"
-    held.save(path)
-    again = HeldAtlas.load(path)
-    assert np.array_equal(again.growth, held.growth, equal_nan=True) and again.metadata["model"]["links"] == 20
-    assert "lobes 2" in held.summary(atlas)
-    assert plots.held_region(atlas, held, str(tmp_path / "held.png")).endswith("held.png")
-    (tmp_path / "bad.npz").write_bytes(b"")
-    with pytest.raises(Exception):
-        HeldAtlas.load(tmp_path / "bad.npz")

@@ -45,11 +45,11 @@ def options(p: argparse.ArgumentParser) -> None:
     h.add_argument("--runs", type=RUNS, default=20, help="runs of the hold, each its own model drawn from the uncertainty and its own noise")
     h.add_argument("--uncertainty", type=UNCERTAINTY, default=1.0, metavar="SCALE", help="the models drawn: 'default' (the default), 'none' or a multiple of the default's ranges")
     a = p.add_argument_group("over an atlas")
-    a.add_argument("--atlas", metavar="FILE", help="instead of one configuration: the loop's verdict at every configuration of this atlas, written as a closed-loop atlas (.npz)")
+    a.add_argument("--atlas", metavar="FILE", help="instead of one configuration: the loop's verdict at every configuration of this atlas, written with it as a new atlas file")
     a.add_argument("--margins", action="store_true", help="with --atlas: also the extra latency each held configuration survives (about six times the cost)")
     a.add_argument("--figures", metavar="DIR", help="with --atlas: the stable and the held configurations side by side")
     a.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("-o", "--output", default="controller.json", help="controller file (JSON; default controller.json), or the closed-loop atlas with --atlas")
+    p.add_argument("-o", "--output", help="controller file (JSON; default controller.json), or with --atlas the atlas with its closed-loop verdicts (.h5, .nc or .npz; default closed_loop_atlas.h5)")
 
 
 def _over_atlas(args: argparse.Namespace) -> int:
@@ -58,17 +58,19 @@ def _over_atlas(args: argparse.Namespace) -> int:
 
     from .. import plots
     from ..control.held_atlas import LINKS, held_atlas
+    from ..control.lqr import Weights
     from ..control.sampled import Sampling
     from ..control.sensing import Markers
     from ..stability.atlas import Atlas
 
-    atlas = Atlas.load(args.atlas)
-    held = held_atlas(atlas, args.links or LINKS, Sampling(args.rate, args.latency), Markers.even(args.markers, args.noise),
-                      margins=args.margins, progress=not args.quiet)
-    held.save(args.output)
-    print(f"{held.summary(atlas)}\nwritten: {args.output}")
+    output = args.output or "closed_loop_atlas.h5"
+    held = held_atlas(Atlas.load(args.atlas), args.links or LINKS, Sampling(args.rate, args.latency), Markers.even(args.markers, args.noise),
+                      Weights(args.node, args.top, args.acceleration), args.disturbance, margins=args.margins, progress=not args.quiet)
+    held.save(output)
+    meta = held.metadata["closed_loop"]
+    print(f"{held.summary()}\nclosed loop: {meta['seconds']:.1f} s, loops designed on {meta['links']} links, {meta['failed']} configurations without one\nwritten: {output}")
     if args.figures:
-        print("figure: " + plots.held_region(atlas, held, os.path.join(args.figures, "held_region.png")))
+        print("figure: " + plots.held_region(held, os.path.join(args.figures, "held_region.png")))
     return 0
 
 
@@ -107,8 +109,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"closed loop at {sampling.rate:g} Hz, {1e3 * sampling.latency:g} ms, {len(markers.positions)} markers: largest growth {growth:.3g} 1/s; "
           f"designed on {controller.reduced.slow} modes below {controller.reduced.cutoff:.0f} 1/s; "
           f"survives {1e3 * loop.delay_margin():.2f} ms more latency")
-    export.save(loop, args.output)
-    print(f"written: {args.output}")
+    output = args.output or "controller.json"
+    export.save(loop, output)
+    print(f"written: {output}")
     if args.hold > 0:
         _report_holds(loop, args)
     return 0 if growth < 0 else 1

@@ -1,124 +1,84 @@
 """The closed-loop atlas: over an atlas's grid, what the robot watching the chain can hold.
-For each configuration, the largest growth rate of the sampled, delayed loop (the default
-controller and estimator on its markers), and, with ``margins``, the extra latency it
-survives; beside the atlas's open-loop verdict (``docs/control.md``).
 
-The loops are designed and checked on a lumped model of ``links`` links (20 by default),
-whatever links the atlas's own verdicts took. A file (``.npz``, format
-``rotchain-held-atlas`` version 1) holds the axes, ``growth`` (1/s), ``margin`` (s; NaN
-where not held or not asked), and the model and sensing.
+At each configuration the default loop (:func:`~rotchain.control.lqr.design` and
+:func:`~rotchain.control.kalman.kalman` on its markers) is designed and its sampled,
+delayed spectrum checked, in the Rust core (``src/control/held_atlas.rs``, the same
+algorithms on the same reductions, with a doubling Riccati solver); with ``margins``,
+also the extra latency each held configuration survives. The verdicts join the atlas as
+its variables ``closed_loop_growth`` (1/s) and ``delay_margin`` (s)
+(:meth:`~rotchain.Atlas.with_closed_loop`), beside the open-loop ``lambda_max``, and
+``Atlas.held`` beside ``Atlas.stable``; they are saved with it in its own files.
+
+The loops are designed on a lumped model of ``links`` links (10 by default), whatever
+links the atlas's own verdicts took, and checked on its modes below the estimator's
+cutoff or four Nyquist frequencies, the stiff links' axial modes above them quasi-static
+(``check="reduced"``; ``"full"`` checks every mode, whose fastest real parts rounding
+leaves uncertain by about 1e-5 1/s). How far these verdicts agree with those on 20 links
+and the full plant is measured in ``docs/control.md``.
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
 from .._checks import count, thread_count
-from .._core import ConvergenceError
 from ..lumped.model import LumpedModel
 from ..stability.atlas import Atlas
-from ..stability.atlas_variables import STABILITY_TOLERANCE
-from .feedback import Loop
-from .kalman import kalman
-from .lqr import design
-from .plant import Plant
+from .kalman import DISTURBANCE, TOP_NOISE
+from .lqr import Weights
 from .sampled import Sampling
 from .sensing import Markers
 
-FORMAT = "rotchain-held-atlas"
-FORMAT_VERSION = 1
-#: The links of the models the loops are designed and checked on, unless a call says otherwise:
-#: at 10 the spectrum's widest gap can fall among the bending modes, and the filter then
-#: leaves out modes the markers see (docs/control.md).
-LINKS = 20
+#: The links of the models the loops are designed and checked on, unless a call says otherwise.
+LINKS = 10
 #: The longest extra latency (s) a margin looks for, and its resolution.
 LONGEST, RESOLUTION = 0.05, 0.0015
+#: How the loop is checked: on the reduced plant or on every mode.
+CHECKS = ("reduced", "full")
+#: Configurations per call to the core: the progress bar's step.
+_CHUNK = 256
 
 
-@dataclass(frozen=True)
-class HeldAtlas:
-    """The loop's verdicts over a grid: ``growth`` (1/s) and ``margin`` (s), arrays of the
-    grid's shape over the axes ``Lbar``, ``Tbar``, ``c``, with ``metadata`` (the model's
-    record, the sensing)."""
+def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling(), markers: Markers = Markers.even(), weights: Weights = Weights(),
+               disturbance: float = DISTURBANCE, margins: bool = False, check: str = "reduced", threads: int | None = None, progress: bool = True) -> Atlas:
+    """``atlas`` with the loop's verdicts at every configuration of its grid, designed on
+    its model at ``links`` links; with ``margins``, also the extra latency each held
+    configuration survives (to 1.5 ms, up to 50 ms), about six times the cost. NaN where
+    no loop could be designed (a growing mode out of the top's reach, an equilibrium or a
+    Riccati equation that does not converge); ``metadata["closed_loop"]`` says how the
+    loops were made and how many failed.
 
-    Lbar: NDArray[np.float64]
-    Tbar: NDArray[np.float64]
-    c: NDArray[np.float64]
-    growth: NDArray[np.float64]
-    margin: NDArray[np.float64]
-    metadata: dict[str, Any]
-
-    @property
-    def held(self) -> NDArray[np.bool_]:
-        """The configurations the loop holds: its growth at most the atlas's stability
-        tolerance (NaN, where no loop could be designed, is not held)."""
-        with np.errstate(invalid="ignore"):
-            return np.asarray(self.growth <= STABILITY_TOLERANCE)
-
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the atlas to an ``.npz`` file (see the module)."""
-        import json
-
-        np.savez_compressed(path, format=np.str_(FORMAT), format_version=np.int64(FORMAT_VERSION), Lbar=self.Lbar, Tbar=self.Tbar, c=self.c,
-                            growth=self.growth, margin=self.margin, metadata=np.str_(json.dumps(self.metadata)))
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> HeldAtlas:
-        """Reads a file written by :meth:`save`."""
-        import json
-
-        with np.load(path) as f:
-            if str(f.get("format", "")) != FORMAT or int(f["format_version"]) != FORMAT_VERSION:
-                raise ValueError(f"{str(path)!r} is not a {FORMAT} file of format version {FORMAT_VERSION}")
-            return cls(f["Lbar"], f["Tbar"], f["c"], f["growth"], f["margin"], json.loads(str(f["metadata"])))
-
-    def summary(self, atlas: Atlas) -> str:
-        """The held fraction per mode (by lobes) against the open-loop stable one."""
-        lines = [f"held by the loop: {self.held.mean():.1%} of the grid, stable alone: {atlas.stable.mean():.1%}"]
-        for k in np.unique(atlas.lobes):
-            mode = atlas.lobes == k
-            lines.append(f"  lobes {k}: {mode.sum():7d} configurations, {atlas.stable[mode].mean():6.1%} stable alone, {self.held[mode].mean():6.1%} held")
-        return "\n".join(lines)
-
-
-def _verdict(model: LumpedModel, q: tuple[float, float, float], sampling: Sampling, markers: Markers, margins: bool) -> tuple[float, float]:
-    """The loop's growth at ``q`` and, where it holds and ``margins`` asks, its margin;
-    NaN where no loop can be designed there (a mode out of the top's reach, a plant that
-    does not converge)."""
-    try:
-        plant = Plant.at(model, *q)
-        controller = design(plant, sampling=sampling)
-        loop = Loop(controller, kalman(plant, markers, sampling))
-        growth = loop.growth()
-    except (ValueError, ConvergenceError, np.linalg.LinAlgError):
-        return np.nan, np.nan
-    if not (margins and growth <= STABILITY_TOLERANCE):
-        return growth, np.nan
-    lo, hi = 0.0, LONGEST
-    while hi - lo > RESOLUTION:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if loop.growth(sampling.latency + mid) <= STABILITY_TOLERANCE else (lo, mid)
-    return growth, lo
-
-
-def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling(), markers: Markers = Markers.even(), margins: bool = False,
-               threads: int | None = None, progress: bool = True) -> HeldAtlas:
-    """The loop's verdicts at every configuration of ``atlas``'s grid, on its model at
-    ``links`` links; with ``margins``, also the extra latency each held configuration
-    survives (to 1.5 ms, up to 50 ms), which costs about six times more."""
+    >>> import rotchain
+    >>> open_loop = rotchain.sweep(rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods"), [11.0], [1.0], [0.6], progress=False)
+    >>> both = held_atlas(open_loop, progress=False)
+    >>> bool(open_loop.stable[0, 0, 0]), bool(both.held[0, 0, 0])
+    (False, True)
+    """
+    if check not in CHECKS:
+        raise ValueError(f"check = {check!r} is not one of {CHECKS}")
     model = LumpedModel.from_metadata(atlas.metadata).with_links(count("links", links, 2))
     L, T, C = np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")
-    configurations = list(zip(L.ravel().tolist(), T.ravel().tolist(), C.ravel().tolist()))
-    with ThreadPoolExecutor(max_workers=thread_count(threads) or os.cpu_count()) as pool:
-        jobs = pool.map(lambda q: _verdict(model, q, sampling, markers, margins), configurations)
-        verdicts = list(tqdm(jobs, total=len(configurations), disable=not progress, desc="closed-loop atlas", unit="configuration"))
-    growth, margin = (np.array([v[k] for v in verdicts]).reshape(atlas.shape) for k in (0, 1))
-    metadata = {"model": model.to_metadata(), "rate": sampling.rate, "latency": sampling.latency, "markers": list(markers.positions), "noise": markers.noise}
-    return HeldAtlas(np.asarray(atlas.Lbar), np.asarray(atlas.Tbar), np.asarray(atlas.c), growth, margin, metadata)
+    configurations = np.column_stack([L.ravel(), T.ravel(), C.ravel()])
+    start = time.perf_counter()
+    parts = []
+    with tqdm(total=len(configurations), disable=not progress, desc="closed-loop atlas", unit="configuration") as bar:
+        for chunk in np.array_split(configurations, max(1, -(-len(configurations) // _CHUNK))):
+            parts.append(model._core.held_sweep(chunk, sampling.rate, sampling.latency, (weights.node, weights.top, weights.acceleration), list(markers.positions),
+                                                (markers.noise, TOP_NOISE, disturbance), check, (LONGEST, RESOLUTION) if margins else None, thread_count(threads)))
+            bar.update(len(chunk))
+    growth, margin = (np.concatenate([p[k] for p in parts]).reshape(atlas.shape) for k in ("growth", "margin"))
+    failures = [f for p in parts for f in p["failures"] if f]
+    return atlas.with_closed_loop(growth, margin, _record(model, sampling, markers, weights, disturbance, check, margins, failures, time.perf_counter() - start))
+
+
+def _record(model: LumpedModel, sampling: Sampling, markers: Markers, weights: Weights, disturbance: float, check: str, margins: bool,
+            failures: list[str], seconds: float) -> dict[str, Any]:
+    """How the loops were made, for the atlas's metadata."""
+    return {"links": model.links, "mass": model.mass, "rate": sampling.rate, "latency": sampling.latency, "markers": list(markers.positions),
+            "noise": markers.noise, "top_noise": TOP_NOISE, "disturbance": disturbance, "weights": {"node": weights.node, "top": weights.top, "acceleration": weights.acceleration},
+            "check": check, "margins": {"longest": LONGEST, "resolution": RESOLUTION} if margins else None, "failed": len(failures),
+            "first_failure": failures[0] if failures else None, "seconds": seconds}

@@ -9,17 +9,16 @@ from .stability import mode_scatter
 from .style import pyplot, save
 
 if TYPE_CHECKING:
-    from ..control.held_atlas import HeldAtlas
     from ..stability.atlas import Atlas
 
 
-def held_region(atlas: Atlas, held: HeldAtlas, path: str, max_points: int = 40000) -> str:
-    """Side by side in the cube: the configurations stable alone and those the loop holds,
-    coloured by mode as the stable region is; at most ``max_points`` of each drawn (an
-    even subsample)."""
+def held_region(atlas: Atlas, path: str, max_points: int = 40000) -> str:
+    """Side by side in the cube: the configurations of ``atlas`` stable alone and those its
+    closed loop holds (:func:`~rotchain.control.held_atlas.held_atlas`), coloured by mode
+    as the stable region is; at most ``max_points`` of each drawn (an even subsample)."""
     plt = pyplot()
     fig = plt.figure(figsize=(13, 6))
-    for k, (mask, title) in enumerate(((atlas.stable, "stable alone"), (held.held, "held by the loop"))):
+    for k, (mask, title) in enumerate(((atlas.stable, "stable alone"), (atlas.held, "held by the loop"))):
         ax = fig.add_subplot(1, 2, k + 1, projection="3d")
         mode_scatter(ax, atlas, mask, atlas.crossings, "crossings", max_points)
         ax.set_xlabel(r"$\bar L$")
@@ -27,6 +26,6 @@ def held_region(atlas: Atlas, held: HeldAtlas, path: str, max_points: int = 4000
         ax.set_zlabel(r"$c$")
         ax.set_title(f"{title} ({mask.mean():.0%} of the grid)")
         ax.legend(loc="upper left", markerscale=4, fontsize=8)
-    meta = held.metadata
-    fig.suptitle(f"{meta['model']['links']} links, {meta['rate']:g} Hz, {1e3 * meta['latency']:g} ms, {len(meta['markers'])} markers")
+    meta = atlas.metadata["closed_loop"]
+    fig.suptitle(f"loops designed on {meta['links']} links, {meta['rate']:g} Hz, {1e3 * meta['latency']:g} ms, {len(meta['markers'])} markers")
     return save(fig, path)

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import atlas_files as storage
-from .atlas_variables import AXES, CONVERGED_VARIABLES, STABILITY_TOLERANCE, VARIABLES, described
+from .atlas_variables import ALL_VARIABLES, AXES, OPTIONAL_GROUPS, STABILITY_TOLERANCE, VARIABLES, described
 
 if TYPE_CHECKING:
     import xarray
@@ -25,8 +25,10 @@ class Atlas:
     Made by :func:`rotchain.sweep`, read by :meth:`load`. Each variable of
     :data:`VARIABLES` is an attribute, an array of shape ``(len(Lbar), len(Tbar), len(c))``;
     so are ``links`` and ``converged`` (:data:`CONVERGED_VARIABLES`) when the links were
-    chosen per configuration, and None otherwise. ``metadata`` says how it was made (chain, air,
-    links, stiffness, tolerances, rotchain version, date, the convergence check).
+    chosen per configuration, and None otherwise, and ``closed_loop_growth`` and
+    ``delay_margin`` (:data:`CLOSED_LOOP_VARIABLES`) where the closed loop's verdicts were
+    added (:meth:`with_closed_loop`). ``metadata`` says how it was made (chain, air, links,
+    stiffness, tolerances, rotchain version, date, the convergence check, the loop).
     """
 
     Lbar: NDArray[np.float64]
@@ -44,6 +46,8 @@ class Atlas:
     max_tension: NDArray[np.float64]
     links: NDArray[np.int64] | None
     converged: NDArray[np.bool_] | None
+    closed_loop_growth: NDArray[np.float64] | None
+    delay_margin: NDArray[np.float64] | None
     metadata: dict[str, Any]
 
     def __init__(self, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, data: Mapping[str, ArrayLike], metadata: Mapping[str, Any]) -> None:
@@ -52,9 +56,10 @@ class Atlas:
         missing = set(VARIABLES) - set(data)
         if missing:
             raise ValueError(f"atlas data lacks {sorted(missing)}")
-        if (set(CONVERGED_VARIABLES) & set(data)) not in (set(), set(CONVERGED_VARIABLES)):
-            raise ValueError(f"atlas data has only some of {sorted(CONVERGED_VARIABLES)}")
-        for name in (*VARIABLES, *CONVERGED_VARIABLES):
+        for group in OPTIONAL_GROUPS:
+            if (set(group) & set(data)) not in (set(), set(group)):
+                raise ValueError(f"atlas data has only some of {sorted(group)}")
+        for name in ALL_VARIABLES:
             if name not in data:
                 setattr(self, name, None)
                 continue
@@ -72,12 +77,28 @@ class Atlas:
     @property
     def data(self) -> dict[str, NDArray[Any]]:
         """The variables, by name."""
-        return {name: getattr(self, name) for name in (*VARIABLES, *CONVERGED_VARIABLES) if getattr(self, name) is not None}
+        return {name: getattr(self, name) for name in ALL_VARIABLES if getattr(self, name) is not None}
 
     @property
     def stable(self) -> NDArray[np.bool_]:
         """Boolean mask of the stable configurations, ``lambda_max <= STABILITY_TOLERANCE``."""
         return self.lambda_max <= self.metadata.get("stability_tolerance", STABILITY_TOLERANCE)
+
+    @property
+    def held(self) -> NDArray[np.bool_]:
+        """Boolean mask of the configurations the closed loop holds, ``closed_loop_growth <=
+        STABILITY_TOLERANCE`` (NaN, where no loop could be designed, is not held); a
+        ValueError where the atlas has no closed-loop verdicts."""
+        if self.closed_loop_growth is None:
+            raise ValueError("this atlas has no closed-loop verdicts: rotchain.control.held_atlas (rotchain control --atlas) adds them")
+        with np.errstate(invalid="ignore"):
+            return np.asarray(self.closed_loop_growth <= self.metadata.get("stability_tolerance", STABILITY_TOLERANCE))
+
+    def with_closed_loop(self, growth: ArrayLike, margin: ArrayLike, loop: Mapping[str, Any]) -> Atlas:
+        """The same atlas with the closed loop's verdicts: its growth (1/s) and delay margin
+        (s) on the grid, and ``loop`` (how it was designed) as ``metadata["closed_loop"]``."""
+        data = {**self.data, "closed_loop_growth": np.asarray(growth, dtype=np.float64), "delay_margin": np.asarray(margin, dtype=np.float64)}
+        return Atlas(self.Lbar, self.Tbar, self.c, data, {**self.metadata, "closed_loop": dict(loop)})
 
     def feasible(self, robot: _Robot | Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ArrayLike]) -> NDArray[np.bool_]:
         """Boolean mask of the configurations whose controls ``robot`` accepts: a
@@ -150,10 +171,11 @@ class Atlas:
         if "seconds" in m:
             lines.append(f"time: {m['seconds']:.1f} s on {m['threads']} threads")
         stable = self.stable
-        lines.append(f"stable: {stable.mean():.1%} of the grid")
+        held = self.held if self.closed_loop_growth is not None else None
+        lines.append(f"stable: {stable.mean():.1%} of the grid" + ("" if held is None else f", held by the closed loop: {held.mean():.1%}"))
         for k in np.unique(self.crossings):
             mode = self.crossings == k
-            lines.append(f"  crossings {k}: {mode.sum():7d} configurations, {stable[mode].mean():6.1%} stable")
+            lines.append(f"  crossings {k}: {mode.sum():7d} configurations, {stable[mode].mean():6.1%} stable" + ("" if held is None else f", {held[mode].mean():6.1%} held"))
         if self.links is not None and self.converged is not None:
             counts = ", ".join(f"{n}: {np.mean(self.links == n):.1%}" for n in np.unique(self.links))
             unconverged = int(np.count_nonzero(~self.converged))

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._core import __version__
-from .atlas_variables import AXES, CONVERGED_VARIABLES, VARIABLES, described
+from .atlas_variables import ALL_VARIABLES, AXES, VARIABLES, described
 
 FORMAT = "rotchain-atlas"
 #: Bumped when the layout or the meaning of a field changes; files of other versions are
@@ -146,7 +146,7 @@ def _check(meta: Mapping[str, Any], path: str | os.PathLike[str], names: Iterabl
             f"{str(path)!r} is a rotchain atlas of format version {meta.get('format_version')} ({written}); "
             f"this rotchain ({__version__}) reads version {FORMAT_VERSION}"
         )
-    unknown = sorted(set(names) - set(AXES) - set(VARIABLES) - set(CONVERGED_VARIABLES) - {"__metadata__"})
+    unknown = sorted(set(names) - set(AXES) - set(ALL_VARIABLES) - {"__metadata__"})
     if unknown:
         raise ValueError(f"{str(path)!r} ({written}) has fields this rotchain ({__version__}) does not know: {unknown}")
     return {k: v for k, v in meta.items() if k not in ("format", "format_version")}
@@ -166,14 +166,14 @@ def load(path: str | os.PathLike[str]) -> Contents:
             with h5py.File(path, "r") as f:
                 meta = _check(_unflatten(f.attrs), path, list(f.keys()))
                 axes = [f[a][()] for a in AXES]
-                data = {name: f[name][()] for name in (*VARIABLES, *CONVERGED_VARIABLES) if name in VARIABLES or name in f}
+                data = {name: f[name][()] for name in ALL_VARIABLES if name in VARIABLES or name in f}
         else:
             with np.load(path, allow_pickle=False) as z:
                 if "__metadata__" not in z.files:
                     raise ValueError(f"{str(path)!r} is not a rotchain atlas")
                 meta = _check(json.loads(str(z["__metadata__"])), path, z.files)
                 axes = [z[a] for a in AXES]
-                data = {name: z[name] for name in (*VARIABLES, *CONVERGED_VARIABLES) if name in VARIABLES or name in z.files}
+                data = {name: z[name] for name in ALL_VARIABLES if name in VARIABLES or name in z.files}
     except (OSError, KeyError, EOFError, zipfile.BadZipFile) as e:
         # A corrupted or truncated file: h5py raises OSError, numpy BadZipFile or EOFError,
         # and a file missing a variable KeyError.

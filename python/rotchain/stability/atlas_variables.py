@@ -20,6 +20,8 @@ _DESCRIBED: dict[str, tuple[str, str]] = {
     "max_tension": ("N", "largest tension along the continuous shape"),
     "links": ("1", "links of the lumped model the point was computed with"),
     "converged": ("1", "whether the last doubling of the links kept the verdict and lambda_max"),
+    "closed_loop_growth": ("1/s", "largest growth rate of the sampled, delayed closed loop: the robot watching the chain"),
+    "delay_margin": ("s", "extra latency the closed loop survives (NaN where it does not hold or none was asked)"),
 }
 
 #: The atlas's variables: units and descriptions (they become attributes in the files).
@@ -27,6 +29,16 @@ VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in RECO
 
 #: The variables of an atlas whose links were chosen per configuration (``sweep(converge=True)``).
 CONVERGED_VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in CONVERGED_FIELDS}
+
+#: The closed loop's verdicts beside the open loop's, where an atlas has them
+#: (``rotchain.control.held_atlas``).
+CLOSED_LOOP_VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in ("closed_loop_growth", "delay_margin")}
+
+#: The variables an atlas may have beyond :data:`VARIABLES`, in groups it has whole or not at all.
+OPTIONAL_GROUPS: tuple[dict[str, tuple[str, str]], ...] = (CONVERGED_VARIABLES, CLOSED_LOOP_VARIABLES)
+
+#: Every variable an atlas may have, in the order its files list them.
+ALL_VARIABLES: tuple[str, ...] = (*VARIABLES, *CONVERGED_VARIABLES, *CLOSED_LOOP_VARIABLES)
 
 #: The grid's axes, in the order of the arrays' dimensions.
 AXES: dict[str, str] = {
@@ -43,4 +55,4 @@ STABILITY_TOLERANCE = 1e-6
 
 def described(name: str) -> tuple[str, str]:
     """Units and description of an atlas variable."""
-    return VARIABLES[name] if name in VARIABLES else CONVERGED_VARIABLES[name]
+    return _DESCRIBED[name]
