@@ -5,7 +5,8 @@ repository small.
 
     python docs/figures/make_figures.py            # about 1 to 3 minutes on 2 cores
 
-The atlas is the default one (`rotchain atlas`), the simulation the paper's experiment at
+The atlas is the default one (`rotchain atlas`), with its closed loop for the region the
+robot holds (`rotchain control --atlas`); the simulation the paper's experiment at
 40 rod links (`rotchain simulate --paper-experiment`).
 """
 
@@ -15,6 +16,7 @@ import sys
 import rotchain
 from rotchain import plots
 from rotchain.cli import main
+from rotchain.control.held_atlas import held_atlas
 from rotchain.kinematics.modes import first_modes
 from rotchain.simulation.paper import paper_holds
 
@@ -43,6 +45,7 @@ def atlas_figures(chain, path):
     plots.lambda_slices(atlas, HERE / "lambda_slices.webp")
     plots.fold_regions(atlas, HERE / "fold_regions.webp")
     plots.stable_shapes(atlas, chain, HERE / "stable_shapes.webp")
+    plots.held_region(held_atlas(atlas, progress=False), str(HERE / "held_region.webp"))
 
 
 if __name__ == "__main__":

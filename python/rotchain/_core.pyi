@@ -166,6 +166,18 @@ class LumpedModel:
         atol: float = 1e-8,
         friction: tuple[float, float, float] | None = None,
     ) -> dict[str, Any]: ...
+    def held_sweep(
+        self,
+        configurations: _Floats,
+        rate: float,
+        latency: float,
+        weights: tuple[float, float, float],
+        arc_length: Sequence[float],
+        noise: tuple[float, float, float],
+        check: str,
+        margin: tuple[float, float] | None = None,
+        threads: int | None = None,
+    ) -> dict[str, Any]: ...
     def jacobian(self, lbar: float, tbar: float, c: float) -> _Floats: ...
     def eigenvalues(self, lbar: float, tbar: float, c: float) -> NDArray[np.complex128]: ...
     def lambda_max(self, lbar: float, tbar: float, c: float, eigensolver: str) -> float: ...

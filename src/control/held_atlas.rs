@@ -36,13 +36,14 @@ pub struct LoopDesign {
 /// One configuration's verdict: the loop's growth rate (1/s) and, where it holds and a
 /// margin was asked, the extra latency (s) it survives.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Held {
+pub struct Verdict {
     pub growth: f64,
     pub margin: Option<f64>,
 }
 
-/// The loop at `p` designed and checked.
-pub fn held(model: &LumpedModel, p: &Configuration, loop_design: &LoopDesign) -> Result<Held> {
+/// The loop at `p` designed and checked; a margin is looked for near `hint` (s), a
+/// neighbour's, where one is given.
+pub fn verdict(model: &LumpedModel, p: &Configuration, loop_design: &LoopDesign, hint: Option<f64>) -> Result<Verdict> {
     let plant = plant(model, p)?;
     let modes = Modes::of(&plant)?;
     let gap = modes.widest_gap(GAP_FLOOR)?;
@@ -52,21 +53,50 @@ pub fn held(model: &LumpedModel, p: &Configuration, loop_design: &LoopDesign) ->
     let lp = Loop::new(&plant, &modes, controller, estimator, sampling, loop_design.check)?;
     let growth = lp.growth(sampling.latency)?;
     let margin = match loop_design.margin {
-        Some((longest, resolution)) if growth <= HOLDS_BELOW => Some(delay_margin(|extra| lp.growth(sampling.latency + extra), longest, resolution)?),
+        Some((longest, resolution)) if growth <= HOLDS_BELOW => {
+            Some(delay_margin(|extra| Ok(lp.growth(sampling.latency + extra)? <= HOLDS_BELOW), longest, resolution, hint)?)
+        }
         _ => None,
     };
-    Ok(Held { growth, margin })
+    Ok(Verdict { growth, margin })
 }
 
-/// The largest extra latency (s, to `resolution`, at most `longest`) at which the growth
-/// `growth_at(extra)` (1/s) stays at or below [`HOLDS_BELOW`], by bisection: the growth is
-/// flat, held by the modes the loop leaves alone, until the latency turns one of its own
-/// modes, so a secant learns nothing from it.
-pub fn delay_margin(growth_at: impl Fn(f64) -> Result<f64>, longest: f64, resolution: f64) -> Result<f64> {
+/// The largest extra latency (s, to `resolution`, below `longest`) at which `holds(extra)`,
+/// given that it holds at none: a bracket `[lo, hi]` (holding at `lo`, lost at `hi` or at
+/// `longest`) is found by steps doubling away from `hint` and then halved. A neighbour's
+/// margin as the hint closes the bracket in two checks where it is within a resolution;
+/// the growth gives no slope to follow, since it stays flat, set by the modes the loop
+/// leaves alone, until the latency turns one of its own.
+pub fn delay_margin(holds: impl Fn(f64) -> Result<bool>, longest: f64, resolution: f64, hint: Option<f64>) -> Result<f64> {
     let (mut lo, mut hi) = (0.0, longest);
+    if let Some(h) = hint.filter(|h| *h > 0.0 && *h < longest) {
+        let mut step = resolution;
+        if holds(h)? {
+            lo = h;
+            while lo + step < longest {
+                if holds(lo + step)? {
+                    lo += step;
+                    step *= 2.0;
+                } else {
+                    hi = lo + step;
+                    break;
+                }
+            }
+        } else {
+            hi = h;
+            while hi - step > 0.0 {
+                if holds(hi - step)? {
+                    lo = hi - step;
+                    break;
+                }
+                hi -= step;
+                step *= 2.0;
+            }
+        }
+    }
     while hi - lo > resolution {
         let mid = 0.5 * (lo + hi);
-        if growth_at(mid)? <= HOLDS_BELOW {
+        if holds(mid)? {
             lo = mid
         } else {
             hi = mid
@@ -75,16 +105,34 @@ pub fn delay_margin(growth_at: impl Fn(f64) -> Result<f64>, longest: f64, resolu
     Ok(lo)
 }
 
-/// [`held`] at every `(Lbar, Tbar, c)` of `configurations`, in parallel, the design's
-/// margin and markers checked first; a configuration where no loop can be designed (a mode out of reach, an equilibrium or a Riccati
-/// equation that does not converge) gives its error in its place.
-pub fn held_sweep(model: &LumpedModel, configurations: &[[f64; 3]], loop_design: &LoopDesign) -> Result<Vec<Result<Held>>> {
+/// Configurations taken one after another by one thread, each margin looked for near the
+/// one before: neighbours along the grid's last axis, as an atlas lists them.
+const RUN: usize = 16;
+
+/// [`verdict`] at every `(Lbar, Tbar, c)` of `configurations`, in parallel over runs of
+/// [`RUN`], the design's margin and markers checked first; a configuration where no loop
+/// can be designed (a mode out of reach, an equilibrium or a Riccati equation that does
+/// not converge) gives its error in its place.
+pub fn held_sweep(model: &LumpedModel, configurations: &[[f64; 3]], loop_design: &LoopDesign) -> Result<Vec<Result<Verdict>>> {
     if let Some((longest, resolution)) = loop_design.margin {
         check_open("longest", longest, 0.0, f64::INFINITY)?;
         check_open("resolution", resolution, 0.0, longest)?;
     }
     marker_rows(&loop_design.arc_length, model.links)?;
-    Ok(configurations.par_iter().map(|&[l, t, c]| held(model, &model.chain.configuration(l, t, c)?, loop_design)).collect())
+    let runs: Vec<Vec<Result<Verdict>>> = configurations
+        .par_chunks(RUN)
+        .map(|run| {
+            let mut hint = None;
+            run.iter()
+                .map(|&[l, t, c]| {
+                    let out = verdict(model, &model.chain.configuration(l, t, c)?, loop_design, hint);
+                    hint = out.as_ref().ok().and_then(|h| h.margin).or(hint);
+                    out
+                })
+                .collect()
+        })
+        .collect();
+    Ok(runs.into_iter().flatten().collect())
 }
 
 #[cfg(test)]
@@ -116,8 +164,8 @@ mod tests {
         let s = model.chain.configuration(11.0, 1.0, 0.6).unwrap();
         let open = crate::control::plant::plant(&model, &s).unwrap();
         assert!(Modes::of(&open).unwrap().values.iter().any(|z| z.re > 0.1));
-        let reduced = held(&model, &s, &default_design(Check::Reduced, Some((0.05, 0.0015)))).unwrap();
-        let full = held(&model, &s, &default_design(Check::Full, None)).unwrap();
+        let reduced = verdict(&model, &s, &default_design(Check::Reduced, Some((0.05, 0.0015))), None).unwrap();
+        let full = verdict(&model, &s, &default_design(Check::Full, None), None).unwrap();
         assert!(reduced.growth < -1e-6 && full.growth <= HOLDS_BELOW, "{reduced:?} {full:?}");
         let margin = reduced.margin.unwrap();
         assert!(margin > 0.005 && margin < 0.05, "{margin}");
@@ -129,6 +177,25 @@ mod tests {
         let estimator = kalman(&open, &modes, gap, &marker_rows(&d.arc_length, 10).unwrap(), &d.noise, &d.sampling).unwrap();
         let lp = Loop::new(&open, &modes, controller, estimator, d.sampling, Check::Reduced).unwrap();
         assert!(lp.growth(0.01 + margin - 0.001).unwrap() <= HOLDS_BELOW && lp.growth(0.01 + margin + 0.003).unwrap() > HOLDS_BELOW);
+    }
+
+    #[test]
+    fn a_margin_found_from_a_hint_brackets_the_same_loss() {
+        // A loop lost beyond 12.34 ms: every start finds the bracket to the resolution.
+        let holds = |x: f64| Ok(x <= 0.01234);
+        for hint in [None, Some(0.0123), Some(0.0124), Some(0.001), Some(0.049), Some(0.5)] {
+            let m = delay_margin(holds, 0.05, 0.0015, hint).unwrap();
+            assert!(m <= 0.01234 && m > 0.01234 - 0.0015, "{hint:?}: {m}");
+        }
+        let calls = std::cell::Cell::new(0);
+        let counted = |x: f64| {
+            calls.set(calls.get() + 1);
+            Ok(x <= 0.01234)
+        };
+        delay_margin(counted, 0.05, 0.0015, Some(0.0120)).unwrap();
+        assert_eq!(calls.get(), 2);
+        let always = delay_margin(|_| Ok(true), 0.05, 0.0015, Some(0.02)).unwrap();
+        assert!(always > 0.05 - 0.0015 && always < 0.05, "{always}");
     }
 
     #[test]

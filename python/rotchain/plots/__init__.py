@@ -8,10 +8,11 @@ by name too, ``plots.shapes(...)``; each writes a file and returns its path.
 - :mod:`.planning`: the regions between folds, a plan's path and its controls
 - :mod:`.simulation`: a run's snapshots, modes and animation, robustness curves
 - :mod:`.robot`: an arm's joints against their limits, its feasible controls
-- :mod:`.control`: the configurations stable alone beside those the loop holds
+- :mod:`.control`: the configurations stable alone beside those the loop holds, and how
+  their share changes with the sensing
 """
 
-from .control import held_region
+from .control import held_curves, held_region
 from .kinematics import shapes
 from .planning import fold_regions, plan_controls, plan_path
 from .robot import envelope_figure, joint_limits
@@ -33,4 +34,5 @@ __all__ = [
     "joint_limits",
     "envelope_figure",
     "held_region",
+    "held_curves",
 ]
