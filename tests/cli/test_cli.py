@@ -306,6 +306,9 @@ def test_control_command(tmp_path, capsys):
     assert "--rate = 0.0 is outside its allowed range" in capsys.readouterr().err
     assert main(["control", "--links", "10", "--markers", "11", "-o", str(out)]) == 2
     assert "markers = 11 is outside its allowed range [1, 10]" in capsys.readouterr().err
+    # A configuration stable alone has no growing mode to report, and is held all the same.
+    assert main(["control", "--links", "10", "--Lbar", "3", "--Tbar", "2", "--c", "0.99", "-o", str(out)]) == 0
+    assert "growing mode" not in capsys.readouterr().out
     # Held in simulation over the uncertainty: with the loop in both runs, without it in neither.
     assert main(["control", "--links", "10", "--hold", "3", "--runs", "2", "-o", str(out)]) == 0
     assert "held 3 s in 2 of 2 runs over the model's uncertainty at 1 times the default, without the loop in 0" in capsys.readouterr().out

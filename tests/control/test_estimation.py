@@ -40,6 +40,7 @@ def test_the_markers_see_the_growing_mode(s_plant):
     assert np.all(seen > 0.1)
     # A marker at the fixed end sees nothing.
     assert np.allclose(visibility(s_plant, Markers((1e-9,)), [m.shape for m in growing]), 0, atol=1e-7)
+    assert visibility(s_plant, Markers.even(1), []).shape == (0,)
 
 
 @pytest.mark.parametrize("count", [1, 3, 5])

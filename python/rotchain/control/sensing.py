@@ -85,7 +85,9 @@ def visibility(plant: Plant, markers: Markers, shapes: ArrayLike) -> NDArray[np.
     gives them) has unit amplitude: the largest of their displacements, a dual of the
     input gain. A mode the markers do not see has 0."""
     C = markers.rows(plant)[:, : 3 * plant.nodes]
-    modes = np.asarray(shapes)
+    modes = np.asarray(shapes, dtype=np.complex128)
+    if len(modes) == 0:
+        return np.zeros(0)
     modes = modes.reshape(len(modes), -1)
     seen = (C @ modes.T).T.reshape(len(modes), -1, 3)
     return np.max(np.linalg.norm(seen, axis=2), axis=1)
