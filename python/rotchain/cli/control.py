@@ -46,7 +46,7 @@ def options(p: argparse.ArgumentParser) -> None:
     h.add_argument("--uncertainty", type=UNCERTAINTY, default=1.0, metavar="SCALE", help="the models drawn: 'default' (the default), 'none' or a multiple of the default's ranges")
     a = p.add_argument_group("over an atlas")
     a.add_argument("--atlas", metavar="FILE", help="instead of one configuration: the loop's verdict at every configuration of this atlas, written with it as a new atlas file")
-    a.add_argument("--margins", action="store_true", help="with --atlas: also the extra latency each held configuration survives (about six times the cost)")
+    a.add_argument("--margins", action="store_true", help="with --atlas: also the extra latency each held configuration survives (about four times the cost)")
     a.add_argument("--figures", metavar="DIR", help="with --atlas: the stable and the held configurations side by side")
     a.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("-o", "--output", help="controller file (JSON; default controller.json), or with --atlas the atlas with its closed-loop verdicts (.h5, .nc or .npz; default closed_loop_atlas.h5)")

@@ -47,7 +47,7 @@ def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling()
                disturbance: float = DISTURBANCE, margins: bool = False, check: str = "reduced", threads: int | None = None, progress: bool = True) -> Atlas:
     """``atlas`` with the loop's verdicts at every configuration of its grid, designed on
     its model at ``links`` links; with ``margins``, also the extra latency each held
-    configuration survives (to 1.5 ms, up to 50 ms), about six times the cost. NaN where
+    configuration survives (to 1.5 ms, up to 50 ms), about four times the cost. NaN where
     no loop could be designed (a growing mode out of the top's reach, an equilibrium or a
     Riccati equation that does not converge); ``metadata["closed_loop"]`` says how the
     loops were made and how many failed.
