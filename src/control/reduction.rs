@@ -59,7 +59,7 @@ impl Modes {
         mags.sort_by(f64::total_cmp);
         mags.dedup();
         let k = (0..mags.len().saturating_sub(1)).max_by(|&i, &j| (mags[i + 1] / mags[i]).total_cmp(&(mags[j + 1] / mags[j])));
-        k.map(|k| (mags[k] * mags[k + 1]).sqrt()).ok_or_else(|| Error::InvalidParameter { name: "floor", value: floor, allowed: "below the chain's second fastest mode".into() })
+        k.map(|k| (mags[k] * mags[k + 1]).sqrt()).ok_or_else(|| Error::NotConverged(format!("the chain has fewer than two modes faster than {floor} 1/s: no gap to split its spectrum at")))
     }
 }
 
