@@ -329,6 +329,10 @@ def test_simulate_holds_a_controller_files_configuration(tmp_path, capsys):
     pytest.importorskip("pinocchio")
     assert main(["simulate", "--controller", str(controller), "--hold", "2", "--arm", "vs060", "-o", str(out)]) == 0
     assert "the vs060 follows the corrected path within its limits" in capsys.readouterr().out
+    pytest.importorskip("mujoco")
+    assert main(["simulate", "--controller", str(controller), "--hold", "2", "--engine", "mujoco", "--arm", "vs060", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "(10 links, mujoco, through the vs060): held;" in printed and "the joints within their limits" in printed
 
 
 def test_control_over_an_atlas(tmp_path, capsys):

@@ -54,7 +54,7 @@ def options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--figures", metavar="DIR")
     p.add_argument("--controller", metavar="FILE", help="hold the configuration of a controller file from rotchain control instead, with its loop closed")
     p.add_argument("--hold", type=POSITIVE, default=60.0, metavar="SECONDS", help="with --controller: how long to hold it (default 60 s)")
-    p.add_argument("--arm", choices=ARMS, help="with --controller: also this arm following the corrected path, joint by joint against its limits (the arm extra)")
+    p.add_argument("--arm", choices=ARMS, help="with --controller: also this arm following the corrected path, joint by joint against its limits (the arm extra); with --engine mujoco, the arm simulated carrying the top, the loop closed through it")
 
 
 def experiment(args: argparse.Namespace) -> tuple[LumpedModel, Configuration | Sequence[float], Trajectory, Plan | None, list[Hold]]:
@@ -177,6 +177,8 @@ def _held(args: argparse.Namespace) -> int:
         raise ValueError("give a plan, --paper-experiment or --controller, one of them")
     holder = Holder.from_file(args.controller)
     friction = JointFriction(damping=args.joint_damping, coulomb=args.joint_friction)
+    if args.engine == "mujoco" and args.arm:
+        return _held_by_arm(args, holder, friction)
     if args.engine == "mujoco":
         from ..control.mujoco_hold import hold_in_mujoco
 
@@ -198,6 +200,28 @@ def _held(args: argparse.Namespace) -> int:
         print(f"held in {sum(held(r) for r in runs)} of {args.runs} runs over the uncertainty at {args.uncertainty:g} times the default")
         ok = ok and all(held(r) for r in runs)
     return 0 if ok else 1
+
+
+def _held_by_arm(args: argparse.Namespace, holder: Holder, friction: JointFriction) -> int:
+    """Holds a controller file's configuration in MuJoCo with the arm ``--arm`` carrying
+    the top, the loop closed through its joints; 1 where it lost the chain or went beyond
+    a limit."""
+    from ..control.closed_loop import held
+    from ..control.mujoco_arm_hold import hold_with_arm
+    from ..robot.arm.arm import RAMP, TOOL
+    from .presets import arm
+
+    through = hold_with_arm(holder, arm(args.arm, TOOL, RAMP), args.hold, output_dt=args.output_dt, friction=friction)
+    run, margins = through.run, through.joints.margins()
+    out = pathlib.Path(args.output)
+    run.save(out)
+    distance, acceleration = run.correction()
+    used = ", ".join(f"{kind} {100 * float(share.max()):.1f} %" for kind, share in margins.used.items())
+    print(f"held {args.hold:g} s at {holder.plant.configuration} ({holder.plant.model.links} links, mujoco, through the {args.arm}): {'held' if held(run) else 'not held'}; "
+          f"within {1e3 * run.node_deviation()[-50:].max():.3f} mm over the last second; the top's largest correction {1e3 * distance:.3f} mm, {acceleration:.3f} m/s^2; "
+          f"the tool within {1e3 * through.tool_error.max():.3f} mm of its path; the joints {'within' if margins.within else 'beyond'} their limits: "
+          f"largest share of a limit used: {used}\nwritten: {out}")
+    return 0 if held(run) and margins.within else 1
 
 
 def _arm_follows(run: HeldRun, holder: Holder, name: str) -> bool:

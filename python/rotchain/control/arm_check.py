@@ -28,13 +28,21 @@ def corrected_path(run: HeldRun, top: ArrayLike) -> tuple[NDArray[np.float64], .
     """``(t, position, velocity, acceleration)`` of the tool point (m from the fixed
     end, inertial) at the run's frames, its circle through the top ``(r, h)`` (m) with the
     corrections on it."""
+    return tool_path(run.frame_t, run.omega, top, run.deviation, run.rate, run.command)
+
+
+def tool_path(t: ArrayLike, omega: float, top: ArrayLike, deviation: ArrayLike, rate: ArrayLike, command: ArrayLike) -> tuple[NDArray[np.float64], ...]:
+    """``(t, position, velocity, acceleration)`` of the tool point (m from the fixed end,
+    inertial) turning at ``omega`` on its circle through the top ``(r, h)`` (m), with the
+    correction ``deviation`` (m), its ``rate`` and its ``command`` (m/s^2), rows in the
+    rotating frame, on it at the times ``t`` (s)."""
     r, h = (float(x) for x in np.asarray(top, dtype=np.float64))
-    t, w = run.frame_t, run.omega
+    t, w = np.asarray(t, dtype=np.float64), float(omega)
     theta = w * t
     c, s = np.cos(theta), np.sin(theta)
     turn = np.stack([np.stack([c, -s, 0 * c], -1), np.stack([s, c, 0 * c], -1), np.stack([0 * c, 0 * c, 1 + 0 * c], -1)], axis=1)
     axis = np.array([0.0, 0.0, w])
-    d, dd, u = run.deviation, run.rate, run.command
+    d, dd, u = (np.asarray(a, dtype=np.float64) for a in (deviation, rate, command))
     circle = np.stack([r * c, r * s, np.full_like(c, h)], axis=1)
     position = circle + np.einsum("kij,kj->ki", turn, d)
     velocity = np.cross(axis, circle) + np.einsum("kij,kj->ki", turn, dd + np.cross(axis, d))
@@ -47,11 +55,28 @@ def arm_trajectory(run: HeldRun, holder: Holder, arm: Arm, fixed_end: ArrayLike 
     """The joint trajectory with which ``arm`` follows ``run``'s corrected path, the
     chain's fixed end at ``fixed_end`` (m, base frame; by default the placement that keeps
     the arm's circle furthest inside its limits)."""
-    plant = holder.plant
-    top = plant.positions[-1][[0, 2]]
+    return _along(holder, arm, corrected_path(run, _top(holder)), fixed_end)
+
+
+def circle_trajectory(holder: Holder, arm: Arm, t: ArrayLike, fixed_end: ArrayLike | None = None) -> JointTrajectory:
+    """The joint trajectory with which ``arm`` turns the tool on the held configuration's
+    circle alone at the times ``t`` (s), the fixed end as :func:`arm_trajectory` places it."""
+    still = np.zeros((len(np.asarray(t)), 3))
+    return _along(holder, arm, tool_path(t, holder.plant.omega, _top(holder), still, still, still), fixed_end)
+
+
+def _top(holder: Holder) -> NDArray[np.float64]:
+    """The held configuration's top ``(r, h)`` (m)."""
+    return np.asarray(holder.plant.positions[-1][[0, 2]], dtype=np.float64)
+
+
+def _along(holder: Holder, arm: Arm, path: tuple[NDArray[np.float64], ...], fixed_end: ArrayLike | None) -> JointTrajectory:
+    """The joint trajectory along the tool ``path`` ``(t, position, velocity,
+    acceleration)``, against the pull of the configuration held."""
+    plant, top = holder.plant, _top(holder)
     end = best_fixed_end(arm, [(top[0], plant.omega, top[1])]) if fixed_end is None else np.asarray(fixed_end, dtype=np.float64)
-    t, position, velocity, acceleration = corrected_path(run, top)
+    t, position, velocity, acceleration = path
     n = len(t)
-    pull = pull_along(plant.model.chain, np.full(n, plant.configuration[0]), np.full(n, plant.configuration[1]), np.full(n, plant.configuration[2]),
-                      np.full(n, top[0]), plant.omega * t)
+    q = plant.configuration
+    pull = pull_along(plant.model.chain, np.full(n, q[0]), np.full(n, q[1]), np.full(n, q[2]), np.full(n, top[0]), plant.omega * t)
     return tool_joint_trajectory(arm, t, position, velocity, acceleration, end, pull)

@@ -27,7 +27,7 @@ def _turn(theta: float) -> NDArray[np.float64]:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-class _Robot:
+class CorrectedTop:
     """The robot on its circle plus the loop's correction, step by step; it runs the
     controller at every frame and records what it did."""
 
@@ -102,7 +102,7 @@ def hold_in_mujoco(loop: Loop | Holder, duration: float = 10.0, *, start: float 
     simulated, steady, top, reference = setting(holder, None, None, "rods")
     x0, v0 = pushed_start(holder, simulated.links, steady, start)
     omega = holder.plant.omega
-    robot = _Robot(holder, top, reference, dt, seed, positive("acceleration", acceleration, infinite=True), positive("lost", lost))
+    robot = CorrectedTop(holder, top, reference, dt, seed, positive("acceleration", acceleration, infinite=True), positive("lost", lost))
     steps, every = int(np.ceil(duration / dt - 1e-9)), max(1, int(round(positive("output_dt", output_dt) / dt)))
     positions, _, _ = driven(simulated, x0, v0, robot, steps, dt, every, friction)
     t = np.arange(0, steps + 1, every, dtype=np.float64) * dt

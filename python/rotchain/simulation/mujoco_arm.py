@@ -30,6 +30,7 @@ from ..kinematics.configuration import Configuration
 from .mujoco_engine import GRIP, TIMESTEP, Capsules, chain_body, joint_state
 from .start_state import start_state
 from ..robot.trajectory import Trajectory
+from ..lumped.friction import JointFriction
 from ..lumped.model import LumpedModel
 from ..robot.arm.arm import Arm
 from ..robot.arm.joint_trajectory import JointTrajectory
@@ -69,10 +70,12 @@ def gains(arm: Arm, q: ArrayLike, bandwidth: float = BANDWIDTH) -> tuple[NDArray
     return inertia * bandwidth**2, 2.0 * inertia * bandwidth
 
 
-def arm_mjcf(arm: Arm, model: LumpedModel, fixed_end: ArrayLike, kp: ArrayLike, kv: ArrayLike, timestep: float = TIMESTEP) -> str:
+def arm_mjcf(arm: Arm, model: LumpedModel, fixed_end: ArrayLike, kp: ArrayLike, kv: ArrayLike, timestep: float = TIMESTEP,
+             friction: JointFriction | None = None) -> str:
     """The MJCF document of the arm (compiled by MuJoCo from its URDF) with position
     actuators of gains ``kp``, ``kv`` (one per joint), a site ``grip`` at its tool point and
-    the chain of ``model`` hung from ``fixed_end`` (m, base frame) up to it."""
+    the chain of ``model`` hung from ``fixed_end`` (m, base frame) up to it, with
+    ``friction`` between its links integrated as the MuJoCo engine does."""
     mujoco = _mujoco()
     compiled = mujoco.MjModel.from_xml_string(arm.urdf)
     with tempfile.TemporaryDirectory() as tmp:
@@ -83,7 +86,7 @@ def arm_mjcf(arm: Arm, model: LumpedModel, fixed_end: ArrayLike, kp: ArrayLike, 
     for tag in ("option", "actuator", "equality"):
         for old in root.findall(tag):
             root.remove(old)
-    option = ET.Element("option", timestep=repr(float(timestep)), integrator="RK4", gravity=f"0 0 {-sigma * model.chain.g!r}")
+    option = ET.Element("option", timestep=repr(float(timestep)), integrator="RK4" if friction is None else "implicit", gravity=f"0 0 {-sigma * model.chain.g!r}")
     ET.SubElement(option, "flag", contact="disable", energy="enable")
     root.insert(0, option)
     # The description's efforts become actuator force ranges; the servos' feedforward
@@ -95,7 +98,7 @@ def arm_mjcf(arm: Arm, model: LumpedModel, fixed_end: ArrayLike, kp: ArrayLike, 
     ET.SubElement(flange, "site", name="grip", pos=" ".join(repr(float(x)) for x in arm.tool), size="0.004")
     world = root.find("worldbody")
     assert world is not None  # every compiled model has one
-    world.append(ET.fromstring(chain_body(model, origin=np.asarray(fixed_end, dtype=np.float64).tolist())))
+    world.append(ET.fromstring(chain_body(model, friction=friction, origin=np.asarray(fixed_end, dtype=np.float64).tolist())))
     actuators = ET.SubElement(root, "actuator")
     for name, p, v in zip(arm.joint_names, np.asarray(kp, dtype=np.float64), np.asarray(kv, dtype=np.float64)):
         ET.SubElement(actuators, "position", name=f"{name}_servo", joint=name, kp=repr(float(p)), kv=repr(float(v)))
@@ -104,7 +107,7 @@ def arm_mjcf(arm: Arm, model: LumpedModel, fixed_end: ArrayLike, kp: ArrayLike, 
     return ET.tostring(root, encoding="unicode")
 
 
-def _references(jt: JointTrajectory, times: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def references(jt: JointTrajectory, times: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The trajectory at ``times``: joint positions and velocities (cubic Hermite in the
     samples' positions and velocities), torques and tool point (linear)."""
     from scipy.interpolate import CubicHermiteSpline
@@ -131,7 +134,7 @@ def simulate_arm(arm: Arm, jt: JointTrajectory, model: LumpedModel, start: Confi
     n = arm.dof
     steps = int(np.ceil(float(jt.t[-1]) / timestep - 1e-9))
     times = np.arange(steps + 1, dtype=np.float64) * timestep
-    q_ref, qd_ref, tau, tool_ref = _references(jt, times)
+    q_ref, qd_ref, tau, tool_ref = references(jt, times)
     x0, v0 = start_state(model, start if isinstance(start, Configuration) else tuple(np.asarray(start, dtype=np.float64)), trajectory, "rods")
     chain_q, chain_v = joint_state(x0, v0)
     d.qpos[:n], d.qvel[:n], d.qpos[n:], d.qvel[n:] = q_ref[0], qd_ref[0], chain_q, chain_v

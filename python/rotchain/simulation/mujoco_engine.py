@@ -17,8 +17,10 @@ Friction between the links (:class:`~rotchain.JointFriction`) is the ball joints
 free). MuJoCo's ``frictionloss`` is a constraint on each of a ball joint's three axes, a box
 rather than rotchain's round smoothed Coulomb torque. A capsule's spin about its own axis
 has almost no inertia, and its joint's damping on that spin makes an explicit integrator
-unstable at small damping; with friction the model integrates with ``implicitfast``,
-which takes the joints' damping implicitly (without friction, RK4 as before).
+unstable at small damping; with friction the model integrates with ``implicit``, which
+takes the joints' damping implicitly, and the Coriolis and centripetal forces' derivatives
+with it: ``implicitfast``, which leaves those out, turns a rotating third-mode shape held by
+feedback unstable at the default step (docs/control.md). Without friction, RK4.
 """
 
 from __future__ import annotations
@@ -129,7 +131,7 @@ def _xml(model: LumpedModel, timestep: float, fluid: bool, keys: str = "", drive
     # Nested bodies: each link hangs from the one below it.
     return (
         '<mujoco model="rotchain">'
-        f'<option timestep="{timestep!r}" integrator="{"RK4" if friction is None else "implicitfast"}" gravity="0 0 {-sigma * chain.g!r}" density="{density!r}" viscosity="0" jacobian="sparse">'
+        f'<option timestep="{timestep!r}" integrator="{"RK4" if friction is None else "implicit"}" gravity="0 0 {-sigma * chain.g!r}" density="{density!r}" viscosity="0" jacobian="sparse">'
         '<flag energy="enable" contact="disable"/></option>'
         f"<worldbody>{robot}{chain_body(model, 1, attr, friction)}</worldbody>"
         # A stiff grip, critically damped: its time constant a few steps.
@@ -203,7 +205,7 @@ def mjcf(
     the chain's start state on the steady shape of ``start`` (a Configuration or
     ``(Lbar, Tbar, c)``, by default the one with the trajectory's first controls nearest
     to straight). With ``friction`` (a :class:`~rotchain.JointFriction`), the joints
-    between links carry its damping and friction loss, integrated by ``implicitfast``.
+    between links carry its damping and friction loss, integrated by ``implicit``.
     With ``path``, also writes it there. Load it with
     ``mujoco.MjModel.from_xml_string`` (or ``from_xml_path``).
 
