@@ -29,19 +29,34 @@ pub fn input_gain(plant: &Plant, modes: &Modes, j: usize) -> f64 {
     reach.sqrt() * scale
 }
 
-/// Refuses, naming it, the first growing mode slower than `cutoff` (1/s) whose input gain
-/// is below [`UNREACHABLE`]: no feedback through the top can hold it.
-pub fn check_reachable(plant: &Plant, modes: &Modes, cutoff: f64) -> Result<()> {
+/// The growing mode slower than `cutoff` (1/s) that the top reaches least: its input gain
+/// (s) and eigenvalue; `None` where no mode grows.
+pub fn weakest_reach(plant: &Plant, modes: &Modes, cutoff: f64) -> Option<(f64, c64)> {
+    let mut weakest: Option<(f64, c64)> = None;
     let mut j = 0;
     while j < modes.values.len() {
         let lambda = modes.values[j];
         if lambda.re > 0.0 && lambda.norm() < cutoff {
             let gain = input_gain(plant, modes, j);
-            if gain < UNREACHABLE {
-                return Err(Error::InvalidParameter { name: "configuration", value: lambda.re, allowed: format!("a growing mode ({:.4}{:+.4}j 1/s) of input gain {gain:.3e} s, below {UNREACHABLE} s: out of the top's reach", lambda.re, lambda.im) });
+            if weakest.map_or(true, |(g, _)| gain < g) {
+                weakest = Some((gain, lambda));
             }
         }
         j += if lambda.im != 0.0 { 2 } else { 1 };
     }
-    Ok(())
+    weakest
+}
+
+/// Refuses, naming it, the growing mode slower than `cutoff` (1/s) that the top reaches
+/// least where its input gain is below [`UNREACHABLE`]: no feedback through the top can
+/// hold it.
+pub fn check_reachable(plant: &Plant, modes: &Modes, cutoff: f64) -> Result<()> {
+    match weakest_reach(plant, modes, cutoff) {
+        Some((gain, lambda)) if gain < UNREACHABLE => Err(Error::InvalidParameter {
+            name: "configuration",
+            value: lambda.re,
+            allowed: format!("a growing mode ({:.4}{:+.4}j 1/s) of input gain {gain:.3e} s, below {UNREACHABLE} s: out of the top's reach", lambda.re, lambda.im),
+        }),
+        _ => Ok(()),
+    }
 }

@@ -2,6 +2,7 @@
 //! sampled, delayed spectrum checked, with the extra latency it survives, as
 //! `rotchain.control.held_atlas`; over many configurations in parallel.
 
+use crate::control::controllability::weakest_reach;
 use crate::control::feedback::{Check, Loop};
 use crate::control::kalman::{kalman, Noise};
 use crate::control::lqr::{design, Weights};
@@ -33,11 +34,13 @@ pub struct LoopDesign {
     pub margin: Option<(f64, f64)>,
 }
 
-/// One configuration's verdict: the loop's growth rate (1/s) and, where it holds and a
+/// One configuration's verdict: the loop's growth rate (1/s), the input gain (s) of the
+/// growing mode the top reaches least (infinite where none grows) and, where it holds and a
 /// margin was asked, the extra latency (s) it survives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Verdict {
     pub growth: f64,
+    pub input_gain: f64,
     pub margin: Option<f64>,
 }
 
@@ -49,6 +52,7 @@ pub fn verdict(model: &LumpedModel, p: &Configuration, loop_design: &LoopDesign,
     let gap = modes.widest_gap(GAP_FLOOR)?;
     let sampling = loop_design.sampling;
     let controller = design(&plant, &modes, gap, &loop_design.weights, &sampling)?;
+    let input_gain = weakest_reach(&plant, &modes, controller.reduced.cutoff).map_or(f64::INFINITY, |(gain, _)| gain);
     let estimator = kalman(&plant, &modes, gap, &marker_rows(&loop_design.arc_length, model.links)?, &loop_design.noise, &sampling)?;
     let lp = Loop::new(&plant, &modes, controller, estimator, sampling, loop_design.check)?;
     let growth = lp.growth(sampling.latency)?;
@@ -58,7 +62,7 @@ pub fn verdict(model: &LumpedModel, p: &Configuration, loop_design: &LoopDesign,
         }
         _ => None,
     };
-    Ok(Verdict { growth, margin })
+    Ok(Verdict { growth, input_gain, margin })
 }
 
 /// The largest extra latency (s, to `resolution`, below `longest`) at which `holds(extra)`,
@@ -167,6 +171,8 @@ mod tests {
         let reduced = verdict(&model, &s, &default_design(Check::Reduced, Some((0.05, 0.0015))), None).unwrap();
         let full = verdict(&model, &s, &default_design(Check::Full, None), None).unwrap();
         assert!(reduced.growth < -1e-6 && full.growth <= HOLDS_BELOW, "{reduced:?} {full:?}");
+        // The S's growing mode is within the top's reach: 1.8896 s by the Python stage's modal reach.
+        assert!((reduced.input_gain / 1.8896 - 1.0).abs() < 1e-4, "{}", reduced.input_gain);
         let margin = reduced.margin.unwrap();
         assert!(margin > 0.005 && margin < 0.05, "{margin}");
         // The same loop, its commands arriving later than designed: lost just beyond the margin.

@@ -84,7 +84,8 @@ impl PyLumpedModel {
     /// acceleration)` (m, m, m/s^2), markers at `arc_length` with `noise` `(markers, top,
     /// disturbance)` (m, m, m/s^2), checked on the `"full"` or `"reduced"` plant, and with
     /// `margin` `(longest, resolution)` (s) the extra latency each held one survives. Arrays
-    /// `growth` (1/s) and `margin` (s), NaN where no loop could be designed (the reasons in
+    /// `growth` (1/s), `input_gain` (s, of the growing mode the top reaches least; infinite
+    /// where none grows) and `margin` (s), NaN where no loop could be designed (the reasons in
     /// `failures`, one per configuration, empty where it was designed) or no margin asked;
     /// on `threads` threads (`None`: all).
     #[pyo3(signature = (configurations, rate, latency, weights, arc_length, noise, check, margin=None, threads=None))]
@@ -115,10 +116,12 @@ impl PyLumpedModel {
         })?;
         let growth: Vec<f64> = out.iter().map(|h| h.as_ref().map_or(f64::NAN, |h| h.growth)).collect();
         let margins: Vec<f64> = out.iter().map(|h| h.as_ref().ok().and_then(|h| h.margin).unwrap_or(f64::NAN)).collect();
+        let gains: Vec<f64> = out.iter().map(|h| h.as_ref().map_or(f64::NAN, |h| h.input_gain)).collect();
         let failures: Vec<String> = out.iter().map(|h| h.as_ref().err().map(|e| e.to_string()).unwrap_or_default()).collect();
         let d = PyDict::new(py);
         d.set_item("growth", PyArray1::from_vec(py, growth))?;
         d.set_item("margin", PyArray1::from_vec(py, margins))?;
+        d.set_item("input_gain", PyArray1::from_vec(py, gains))?;
         d.set_item("failures", failures)?;
         Ok(d)
     }

@@ -81,6 +81,12 @@ def test_the_atlas_carries_the_closed_loop_beside_the_open_loop(model, tmp_path)
     # The S grows alone and is held, with room for more latency.
     assert not held.stable[s] and held.held[s] and held.delay_margin[s] > 0.005
     assert held.held.sum() > held.stable.sum() and np.array_equal(held.lambda_max, atlas.lambda_max)
+    # The S's growing mode as the Python stage's modal reach finds it; none where the chain is stable alone.
+    from rotchain.control.controllability import modal_reach
+
+    plant = Plant.at(model, 11.0, 1.0, 0.6)
+    reach = min(m.gain for m in modal_reach(plant, slower_than=design(plant).reduced.cutoff) if m.growth > 0)
+    assert held.input_gain[s] == pytest.approx(reach, rel=1e-4) and np.all(np.isinf(held.input_gain[held.stable]))
     assert held.metadata["closed_loop"]["links"] == 10 and held.metadata["closed_loop"]["failed"] == 0
     for name in ("held.h5", "held.npz"):
         held.save(tmp_path / name)

@@ -5,7 +5,9 @@ At each configuration the default loop (:func:`~rotchain.control.lqr.design` and
 delayed spectrum checked, in the Rust core (``src/control/held_atlas.rs``, the same
 algorithms on the same reductions, with a doubling Riccati solver); with ``margins``,
 also the extra latency each held configuration survives. The verdicts join the atlas as
-its variables ``closed_loop_growth`` (1/s) and ``delay_margin`` (s)
+its variables ``closed_loop_growth`` (1/s), ``delay_margin`` (s) and ``input_gain`` (s,
+the modal input gain of the growing mode the top reaches least,
+:mod:`~rotchain.control.controllability`)
 (:meth:`~rotchain.Atlas.with_closed_loop`), beside the open-loop ``lambda_max``, and
 ``Atlas.held`` beside ``Atlas.stable``; they are saved with it in its own files.
 
@@ -70,9 +72,9 @@ def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling()
             parts.append(model._core.held_sweep(chunk, sampling.rate, sampling.latency, (weights.node, weights.top, weights.acceleration), list(markers.positions),
                                                 (markers.noise, TOP_NOISE, disturbance), check, (LONGEST, RESOLUTION) if margins else None, thread_count(threads)))
             bar.update(len(chunk))
-    growth, margin = (np.concatenate([p[k] for p in parts]).reshape(atlas.shape) for k in ("growth", "margin"))
+    growth, margin, gain = (np.concatenate([p[k] for p in parts]).reshape(atlas.shape) for k in ("growth", "margin", "input_gain"))
     failures = [f for p in parts for f in p["failures"] if f]
-    return atlas.with_closed_loop(growth, margin, _record(model, sampling, markers, weights, disturbance, check, margins, failures, time.perf_counter() - start))
+    return atlas.with_closed_loop(growth, margin, gain, _record(model, sampling, markers, weights, disturbance, check, margins, failures, time.perf_counter() - start))
 
 
 def _record(model: LumpedModel, sampling: Sampling, markers: Markers, weights: Weights, disturbance: float, check: str, margins: bool,

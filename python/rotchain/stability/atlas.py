@@ -25,9 +25,9 @@ class Atlas:
     Made by :func:`rotchain.sweep`, read by :meth:`load`. Each variable of
     :data:`VARIABLES` is an attribute, an array of shape ``(len(Lbar), len(Tbar), len(c))``;
     so are ``links`` and ``converged`` (:data:`CONVERGED_VARIABLES`) when the links were
-    chosen per configuration, and None otherwise, and ``closed_loop_growth`` and
-    ``delay_margin`` (:data:`CLOSED_LOOP_VARIABLES`) where the closed loop's verdicts were
-    added (:meth:`with_closed_loop`). ``metadata`` says how it was made (chain, air, links,
+    chosen per configuration, and None otherwise, and ``closed_loop_growth``,
+    ``delay_margin`` and ``input_gain`` (:data:`CLOSED_LOOP_VARIABLES`) where the closed
+    loop's verdicts were added (:meth:`with_closed_loop`). ``metadata`` says how it was made (chain, air, links,
     stiffness, tolerances, rotchain version, date, the convergence check, the loop).
     """
 
@@ -48,6 +48,7 @@ class Atlas:
     converged: NDArray[np.bool_] | None
     closed_loop_growth: NDArray[np.float64] | None
     delay_margin: NDArray[np.float64] | None
+    input_gain: NDArray[np.float64] | None
     metadata: dict[str, Any]
 
     def __init__(self, Lbar: ArrayLike, Tbar: ArrayLike, c: ArrayLike, data: Mapping[str, ArrayLike], metadata: Mapping[str, Any]) -> None:
@@ -94,10 +95,12 @@ class Atlas:
         with np.errstate(invalid="ignore"):
             return np.asarray(self.closed_loop_growth <= self.metadata.get("stability_tolerance", STABILITY_TOLERANCE))
 
-    def with_closed_loop(self, growth: ArrayLike, margin: ArrayLike, loop: Mapping[str, Any]) -> Atlas:
-        """The same atlas with the closed loop's verdicts: its growth (1/s) and delay margin
-        (s) on the grid, and ``loop`` (how it was designed) as ``metadata["closed_loop"]``."""
-        data = {**self.data, "closed_loop_growth": np.asarray(growth, dtype=np.float64), "delay_margin": np.asarray(margin, dtype=np.float64)}
+    def with_closed_loop(self, growth: ArrayLike, margin: ArrayLike, input_gain: ArrayLike, loop: Mapping[str, Any]) -> Atlas:
+        """The same atlas with the closed loop's verdicts on the grid: its growth (1/s), its
+        delay margin (s) and the input gain (s) of the growing mode the top reaches least,
+        and ``loop`` (how it was designed) as ``metadata["closed_loop"]``."""
+        verdicts = {"closed_loop_growth": growth, "delay_margin": margin, "input_gain": input_gain}
+        data = {**self.data, **{name: np.asarray(v, dtype=np.float64) for name, v in verdicts.items()}}
         return Atlas(self.Lbar, self.Tbar, self.c, data, {**self.metadata, "closed_loop": dict(loop)})
 
     def feasible(self, robot: _Robot | Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], ArrayLike]) -> NDArray[np.bool_]:

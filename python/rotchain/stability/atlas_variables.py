@@ -22,6 +22,7 @@ _DESCRIBED: dict[str, tuple[str, str]] = {
     "converged": ("1", "whether the last doubling of the links kept the verdict and lambda_max"),
     "closed_loop_growth": ("1/s", "largest growth rate of the sampled, delayed closed loop: the robot watching the chain"),
     "delay_margin": ("s", "extra latency the closed loop survives (NaN where it does not hold or none was asked)"),
+    "input_gain": ("s", "modal input gain from the top of the growing mode it reaches least (inf where none grows)"),
 }
 
 #: The atlas's variables: units and descriptions (they become attributes in the files).
@@ -32,7 +33,7 @@ CONVERGED_VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for na
 
 #: The closed loop's verdicts beside the open loop's, where an atlas has them
 #: (``rotchain.control.held_atlas``).
-CLOSED_LOOP_VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in ("closed_loop_growth", "delay_margin")}
+CLOSED_LOOP_VARIABLES: dict[str, tuple[str, str]] = {name: _DESCRIBED[name] for name in ("closed_loop_growth", "delay_margin", "input_gain")}
 
 #: The variables an atlas may have beyond :data:`VARIABLES`, in groups it has whole or not at all.
 OPTIONAL_GROUPS: tuple[dict[str, tuple[str, str]], ...] = (CONVERGED_VARIABLES, CLOSED_LOOP_VARIABLES)
