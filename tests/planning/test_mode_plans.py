@@ -8,6 +8,7 @@ import pytest
 
 import rotchain
 from rotchain.cli import main
+from rotchain.simulation.mujoco_engine import TIMESTEP
 from rotchain.simulation.verdicts import MODE_SHARE, NEAR
 from rotchain.simulation.planar_modes import goal_frames, planar_modes
 
@@ -77,6 +78,9 @@ def test_rotchain_and_mujoco_agree_on_the_dynamic_leg_with_the_largest_friction(
     model = rotchain.LumpedModel.from_metadata(p.model).with_links(20)
     friction = rotchain.Uncertainty().largest_friction(20, model.chain.length)
     goal = model.chain.configuration(*p.waypoints[leg["waypoint"]])
-    for engine in ("rotchain", "mujoco"):
-        sim = rotchain.simulate(model, leg["launch"], traj, output_dt=0.02, engine=engine, friction=friction)
+    # MuJoCo at a quarter of its default step: at the default its first-order integration
+    # leaves the chain 0.37 of the radius from the S over the hold (implicit; 0.21 with
+    # implicitfast), at a quarter 0.29 (0.25), where rotchain's error-controlled rods give 0.27.
+    for engine, dt in (("rotchain", None), ("mujoco", TIMESTEP / 4)):
+        sim = rotchain.simulate(model, leg["launch"], traj, output_dt=0.02, engine=engine, friction=friction, dt=dt)
         assert holds_goal(model.chain, goal, sim, float(traj["t"][-1]) - 5.0), engine
