@@ -47,16 +47,16 @@ pub fn weakest_reach(plant: &Plant, modes: &Modes, cutoff: f64) -> Option<(f64, 
     weakest
 }
 
-/// Refuses, naming it, the growing mode slower than `cutoff` (1/s) that the top reaches
-/// least where its input gain is below [`UNREACHABLE`]: no feedback through the top can
-/// hold it.
-pub fn check_reachable(plant: &Plant, modes: &Modes, cutoff: f64) -> Result<()> {
+/// The input gain (s) of the growing mode slower than `cutoff` (1/s) that the top reaches
+/// least, infinite where none grows; refused, naming the mode, where it is below
+/// [`UNREACHABLE`]: no feedback through the top can hold it.
+pub fn check_reachable(plant: &Plant, modes: &Modes, cutoff: f64) -> Result<f64> {
     match weakest_reach(plant, modes, cutoff) {
         Some((gain, lambda)) if gain < UNREACHABLE => Err(Error::InvalidParameter {
             name: "configuration",
             value: lambda.re,
             allowed: format!("a growing mode ({:.4}{:+.4}j 1/s) of input gain {gain:.3e} s, below {UNREACHABLE} s: out of the top's reach", lambda.re, lambda.im),
         }),
-        _ => Ok(()),
+        weakest => Ok(weakest.map_or(f64::INFINITY, |(gain, _)| gain)),
     }
 }

@@ -2,7 +2,6 @@
 //! sampled, delayed spectrum checked, with the extra latency it survives, as
 //! `rotchain.control.held_atlas`; over many configurations in parallel.
 
-use crate::control::controllability::weakest_reach;
 use crate::control::feedback::{Check, Loop};
 use crate::control::kalman::{kalman, Noise};
 use crate::control::lqr::{design, Weights};
@@ -52,8 +51,8 @@ pub fn verdict(model: &LumpedModel, p: &Configuration, loop_design: &LoopDesign,
     let gap = modes.widest_gap(GAP_FLOOR)?;
     let sampling = loop_design.sampling;
     let controller = design(&plant, &modes, gap, &loop_design.weights, &sampling)?;
-    let input_gain = weakest_reach(&plant, &modes, controller.reduced.cutoff).map_or(f64::INFINITY, |(gain, _)| gain);
     let estimator = kalman(&plant, &modes, gap, &marker_rows(&loop_design.arc_length, model.links)?, &loop_design.noise, &sampling)?;
+    let input_gain = controller.input_gain;
     let lp = Loop::new(&plant, &modes, controller, estimator, sampling, loop_design.check)?;
     let growth = lp.growth(sampling.latency)?;
     let margin = match loop_design.margin {

@@ -42,10 +42,13 @@ impl Weights {
     }
 }
 
-/// The controller: `u_k = -gain [r_k, u_{k-1} ..]` on its reduced plant.
+/// The controller: `u_k = -gain [r_k, u_{k-1} ..]` on its reduced plant, and the input
+/// gain (s) of the growing mode among its plant's that the top reaches least (infinite
+/// where none grows).
 pub struct Controller {
     pub gain: Mat<f64>,
     pub reduced: Reduced,
+    pub input_gain: f64,
 }
 
 /// The fastest modes (1/s) the loop acts on: `1 / (latency + T / 2)`, or twice the fastest
@@ -60,7 +63,7 @@ pub fn loop_cutoff(modes: &Modes, gap: f64, sampling: &Sampling) -> f64 {
 /// refusing a growing mode the top cannot reach.
 pub fn design(plant: &Plant, modes: &Modes, gap: f64, weights: &Weights, sampling: &Sampling) -> Result<Controller> {
     let reduced = reduce(plant, modes, loop_cutoff(modes, gap, sampling))?;
-    check_reachable(plant, modes, reduced.cutoff)?;
+    let input_gain = check_reachable(plant, modes, reduced.cutoff)?;
     let (phi, gamma) = sampled(&reduced.a, &reduced.b, sampling);
     let (q, r) = weights.matrices(&reduced, (plant.a.nrows() - 6) / 6);
     let t = sampling.period();
@@ -69,5 +72,5 @@ pub fn design(plant: &Plant, modes: &Modes, gap: f64, weights: &Weights, samplin
     let rt = &r * Scale(t);
     let p = dare(&phi, &gamma, &qd, &rt)?;
     let gain = (&rt + gamma.transpose() * &p * &gamma).partial_piv_lu().solve(gamma.transpose() * &p * &phi);
-    Ok(Controller { gain, reduced })
+    Ok(Controller { gain, reduced, input_gain })
 }

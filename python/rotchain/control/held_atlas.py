@@ -66,11 +66,11 @@ def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling()
     L, T, C = np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")
     configurations = np.column_stack([L.ravel(), T.ravel(), C.ravel()])
     start = time.perf_counter()
-    parts = []
+    parts, threads = [], thread_count(threads)
     with tqdm(total=len(configurations), disable=not progress, desc="closed-loop atlas", unit="configuration") as bar:
         for chunk in np.array_split(configurations, max(1, -(-len(configurations) // _CHUNK))):
             parts.append(model._core.held_sweep(chunk, sampling.rate, sampling.latency, (weights.node, weights.top, weights.acceleration), list(markers.positions),
-                                                (markers.noise, TOP_NOISE, disturbance), check, (LONGEST, RESOLUTION) if margins else None, thread_count(threads)))
+                                                (markers.noise, TOP_NOISE, disturbance), check, (LONGEST, RESOLUTION) if margins else None, threads))
             bar.update(len(chunk))
     growth, margin, gain = (np.concatenate([p[k] for p in parts]).reshape(atlas.shape) for k in ("growth", "margin", "input_gain"))
     failures = [f for p in parts for f in p["failures"] if f]

@@ -23,7 +23,7 @@ from .._checks import positive
 from ..lumped.friction import JointFriction, acting
 from ..robot.arm.arm import Arm
 from ..robot.arm.joint_trajectory import JointTrajectory, limits_of
-from ..simulation.mujoco_arm import arm_mjcf, gains, references
+from ..simulation.mujoco_arm import arm_mjcf, gains, references, refresh, step
 from ..simulation.mujoco_engine import TIMESTEP, Capsules, joint_state
 from .arm_check import circle_trajectory
 from .closed_loop import ACCELERATION, LOST, HeldRun, Holder, pushed_start, setting
@@ -85,7 +85,7 @@ def _drive(mujoco: Any, m: Any, d: Any, model: Any, arm: Arm, circle: JointTraje
     record: dict[str, list[Any]] = {"t": [], "positions": [], "joints": [], "velocities": [], "torques": [], "tool_error": []}
     inverse: NDArray[np.float64] = np.zeros((n, 6))
     for k in range(len(q_ref)):
-        mujoco.mj_forward(m, d)
+        refresh(mujoco, m, d, k % robot.every == 0 or k % every == 0, model.air is not None)
         position, velocity, _ = robot(k, lambda: chain.nodes() - end)
         if k % robot.every == 0:
             inverse = np.asarray(np.linalg.pinv(arm.jacobian(q_ref[k])), dtype=np.float64)
@@ -101,7 +101,7 @@ def _drive(mujoco: Any, m: Any, d: Any, model: Any, arm: Arm, circle: JointTraje
         d.qfrc_applied[:n] = tau[k] + kv * (qd_ref[k] + inverse[:, :3] @ dv)
         if model.air is not None:
             d.xfrc_applied[chain.bodies, :3] = model._core.rod_air(chain.nodes(), chain.velocities())
-        mujoco.mj_step(m, d)
+        step(mujoco, m, d)
     return record
 
 

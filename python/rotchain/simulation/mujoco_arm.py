@@ -143,6 +143,25 @@ def simulate_arm(arm: Arm, jt: JointTrajectory, model: LumpedModel, start: Confi
     return _integrate(mujoco, m, d, model, jt, (q_ref, qd_ref, tau, tool_ref), kv, every)
 
 
+def refresh(mujoco: Any, m: Any, d: Any, full: bool, air: bool) -> None:
+    """Brings the derived quantities of MuJoCo's data ``d`` up to its state, which
+    ``mj_step`` leaves at the state it started from: everything where ``full`` (a frame is
+    read), else the bodies' positions and velocities the air needs, where there is air."""
+    if full:
+        mujoco.mj_forward(m, d)
+    elif air:
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+
+
+def step(mujoco: Any, m: Any, d: Any) -> None:
+    """One MuJoCo step of the arm and the chain; a ConvergenceError where it blew up."""
+    mujoco.mj_step(m, d)
+    if not np.all(np.isfinite(d.qpos)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+        raise ConvergenceError(f"did not converge: the arm's MuJoCo simulation blew up at t = {d.time} s")
+
+
 def _integrate(mujoco: Any, m: Any, d: Any, model: LumpedModel, jt: JointTrajectory, refs: tuple[NDArray[np.float64], ...],
                kv: NDArray[np.float64], every: int) -> ArmRun:
     """MuJoCo's steps along the references ``(q, qd, torque, tool)`` at every step, the air
@@ -153,26 +172,18 @@ def _integrate(mujoco: Any, m: Any, d: Any, model: LumpedModel, jt: JointTraject
     grip = m.site("grip").id
     record: dict[str, list[Any]] = {"t": [], "positions": [], "joints": [], "tool": [], "tool_error": []}
     for k in range(len(q_ref)):
-        # mj_step leaves the derived quantities of the state it started from: bring them
-        # up to date, fully where a sample is due.
+        refresh(mujoco, m, d, k % every == 0, model.air is not None)
         if k % every == 0:
-            mujoco.mj_forward(m, d)
             record["t"].append(float(d.time))
             record["positions"].append(chain.nodes() - jt.fixed_end)
             record["joints"].append(d.qpos[:n].copy())
             record["tool"].append(d.site_xpos[grip].copy())
             record["tool_error"].append(float(np.linalg.norm(d.site_xpos[grip] - tool_ref[k])))
-        elif model.air is not None:
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            mujoco.mj_comVel(m, d)
         if k == len(q_ref) - 1:
             break
         d.ctrl[:n] = q_ref[k]
         d.qfrc_applied[:n] = tau[k] + kv * qd_ref[k]
         if model.air is not None:
             d.xfrc_applied[chain.bodies, :3] = model._core.rod_air(chain.nodes(), chain.velocities())
-        mujoco.mj_step(m, d)
-        if not np.all(np.isfinite(d.qpos)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-            raise ConvergenceError(f"did not converge: the arm's MuJoCo simulation blew up at t = {d.time} s")
+        step(mujoco, m, d)
     return ArmRun(*(np.array(record[key]) for key in ("t", "positions", "joints", "tool", "tool_error")))
