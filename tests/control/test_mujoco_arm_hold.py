@@ -28,3 +28,13 @@ def test_the_arm_holds_the_s_within_its_limits():
     assert through.run.correction()[0] == pytest.approx(alone.correction()[0], rel=0.5)
     margins = through.joints.margins()
     assert margins.within and 0.3 < margins.used["torque"].max() < 1.0
+
+
+@pytest.mark.parametrize("kwargs, name", [({"duration": 0.0}, "duration"), ({"timestep": -1e-4}, "timestep"), ({"output_dt": float("nan")}, "output_dt"),
+                                          ({"acceleration": -1.0}, "acceleration"), ({"lost": 0.0}, "lost")])
+def test_bad_holds_through_the_arm_are_refused_by_name(kwargs, name):
+    from rotchain.control.mujoco_arm_hold import hold_with_arm
+
+    plant = Plant.at(rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods"), 11.0, 1.0, 0.6)
+    with pytest.raises(ValueError, match=name):
+        hold_with_arm(Loop(design(plant), kalman(plant)), rotchain.Arm.vs060(), **{"duration": 0.1, **kwargs})
