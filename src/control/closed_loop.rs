@@ -28,6 +28,52 @@ pub struct Discrete {
     pub d: Mat<f64>,
 }
 
+/// The controllers of a run in turn, each taking over at its start (s; the first at 0,
+/// ascending), the state of each carried into the next by its transfer matrix
+/// (`transfers[k]` maps controller `k`'s state onto controller `k + 1`'s); and the markers'
+/// steady positions in the robot's frame that the frames are taken against, sampled at
+/// `reference_t` (s, ascending) and linear between samples, held beyond the last.
+#[derive(Debug, Clone)]
+pub struct Schedule {
+    pub starts: Vec<f64>,
+    pub controllers: Vec<Discrete>,
+    pub transfers: Vec<Mat<f64>>,
+    pub reference_t: Vec<f64>,
+    pub reference: Vec<Vec<Vector3<f64>>>,
+}
+
+impl Schedule {
+    fn check(&self, sensing: &Sensing, links: usize) -> Result<()> {
+        let ascending = |t: &[f64]| t.windows(2).all(|w| w[0] < w[1]) && t.iter().all(|x| x.is_finite());
+        if self.controllers.is_empty() || self.starts.len() != self.controllers.len() || self.starts[0] != 0.0 || !ascending(&self.starts) {
+            return Err(Error::InvalidParameter { name: "starts", value: self.starts.len() as f64, allowed: format!("{} ascending start times from 0 s, one per controller", self.controllers.len()) });
+        }
+        for c in &self.controllers {
+            sensing.check(links, c)?;
+        }
+        let fits = |k: usize, m: &Mat<f64>| m.nrows() == self.controllers[k + 1].a.nrows() && m.ncols() == self.controllers[k].a.nrows();
+        if self.transfers.len() + 1 != self.controllers.len() || !self.transfers.iter().enumerate().all(|(k, m)| fits(k, m)) {
+            return Err(Error::InvalidParameter { name: "transfers", value: self.transfers.len() as f64, allowed: format!("{} matrices, each from one controller's state to the next's", self.controllers.len() - 1) });
+        }
+        let markers = sensing.arc_length.len();
+        if self.reference.is_empty() || self.reference.len() != self.reference_t.len() || !ascending(&self.reference_t) || self.reference.iter().any(|r| r.len() != markers) {
+            return Err(Error::InvalidParameter { name: "steady", value: self.reference.len() as f64, allowed: format!("samples at ascending times of {markers} marker positions each") });
+        }
+        Ok(())
+    }
+
+    /// The markers' steady positions at `t`.
+    fn reference_at(&self, t: f64) -> Vec<Vector3<f64>> {
+        let k = self.reference_t.partition_point(|&s| s <= t);
+        if k == 0 || k == self.reference_t.len() {
+            return self.reference[k.saturating_sub(1)].clone();
+        }
+        let (t0, t1) = (self.reference_t[k - 1], self.reference_t[k]);
+        let f = (t - t0) / (t1 - t0);
+        self.reference[k - 1].iter().zip(&self.reference[k]).map(|(a, b)| a * (1.0 - f) + b * f).collect()
+    }
+}
+
 /// What the robot sees and when it acts.
 #[derive(Debug, Clone)]
 pub struct Sensing {
@@ -213,19 +259,16 @@ pub struct Limits {
 }
 
 /// Simulates `duration` s of `model`'s chain from `x0`, `v0` along `trajectory`, the loop
-/// closed by `controller` through `sensing`, the markers' steady positions in the robot's
-/// frame being `steady`.
+/// closed through `sensing` by the controllers of `schedule` in turn, the frames taken
+/// against its reference.
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_closed(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>], trajectory: &Trajectory, duration: f64, settings: &Settings,
-                       controller: &Discrete, sensing: &Sensing, steady: &[Vector3<f64>], limits: Limits) -> Result<ClosedRun> {
+                       schedule: &Schedule, sensing: &Sensing, limits: Limits) -> Result<ClosedRun> {
     trajectory.check()?;
     check_open("duration", duration, 0.0, f64::INFINITY)?;
-    sensing.check(model.links, controller)?;
+    schedule.check(sensing, model.links)?;
     check_non_negative("acceleration", limits.acceleration, true)?;
     check_open("lost", limits.lost, 0.0, f64::INFINITY)?;
-    if steady.len() != sensing.arc_length.len() {
-        return Err(Error::InvalidParameter { name: "steady", value: steady.len() as f64, allowed: format!("{} marker positions", sensing.arc_length.len()) });
-    }
     let mut path = Corrected { base: Following::new(trajectory), piece: Piece { t0: 0.0, delta: Vector3::zeros(), rate: Vector3::zeros(), acceleration: Vector3::zeros() } };
     let mut integrator = match settings.link_model {
         LinkModel::Rods => Integrator::Rods(RodRun::new(model, x0, v0, duration, settings)),
@@ -233,7 +276,8 @@ pub fn simulate_closed(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f
     };
     let mut out = Frames::default();
     let (period, mut rng) = (1.0 / sensing.rate, Stream::new(sensing.seed, 0));
-    let mut xi = vec![0.0; controller.a.nrows()];
+    let mut active = 0usize;
+    let mut xi = vec![0.0; schedule.controllers[0].a.nrows()];
     let mut pending: VecDeque<(f64, Vector3<f64>)> = VecDeque::new();
     let mut k = 0usize;
     loop {
@@ -241,9 +285,15 @@ pub fn simulate_closed(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f
         if t >= duration - 1e-12 {
             break;
         }
+        while active + 1 < schedule.starts.len() && schedule.starts[active + 1] <= t + 1e-12 {
+            xi = times(&schedule.transfers[active], &xi);
+            active += 1;
+        }
+        let controller = &schedule.controllers[active];
         let at = path.top(t);
         let x = integrator.positions(&at);
-        let y = frame(sensing, steady, &x, at.theta, &path.piece.at(t).0, &mut rng);
+        let steady = schedule.reference_at(t);
+        let y = frame(sensing, &steady, &x, at.theta, &path.piece.at(t).0, &mut rng);
         if y[..3 * steady.len()].chunks(3).any(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() > limits.lost) {
             out.lost = Some(t);
             break;

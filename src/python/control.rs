@@ -1,11 +1,11 @@
 //! Control on `rotchain._core.LumpedModel`: the chain as a plant, its linearisation with
 //! the top's acceleration as input, and runs with the loop closed.
 
-use super::convert::{rows3, rows3_array, run_dict, run_inputs};
+use super::convert::{rows3_array, run_dict, run_inputs};
 use super::errors::{compute, internal, on_threads, to_py};
 use crate::error::Error;
 use super::lumped::{friction_of, PyLumpedModel};
-use crate::control::closed_loop::{simulate_closed, Discrete, Limits, Sensing};
+use crate::control::closed_loop::{simulate_closed, Discrete, Limits, Schedule, Sensing};
 use crate::control::feedback::Check;
 use crate::control::held_atlas::{held_sweep, LoopDesign};
 use crate::control::kalman::Noise;
@@ -15,7 +15,8 @@ use crate::control::sampled::Sampling;
 use crate::simulation::simulator::Settings;
 use faer::Mat;
 use numpy::ndarray::{Array2, ShapeBuilder};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use nalgebra::Vector3;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -50,24 +51,32 @@ impl PyLumpedModel {
         Ok(d)
     }
 
-    /// A run with the loop closed by `controller` `(A, B, C, D)` through markers at
-    /// `arc_length` seen at `rate` Hz after `latency` s with `noise` (m; `top_noise` for
-    /// the top), their steady positions `steady` `(markers, 3)` in the robot's frame; the
+    /// A run with the loop closed by `controllers` `(A, B, C, D)` in turn, each from its
+    /// time in `starts` (s, the first 0), the state carried from one to the next by
+    /// `transfers`, through markers at `arc_length` seen at `rate` Hz after `latency` s with
+    /// `noise` (m; `top_noise` for the top), their steady positions `steady` `(samples,
+    /// markers, 3)` in the robot's frame at the times `steady_t` (linear between them); the
     /// robot's correction bounded by `acceleration` (m/s^2), the chain lost at a marker
     /// deviation of `lost` (m). The run's dict (as `simulate`) with the frames' `frame_t`,
     /// `deviation`, `rate`, `command`, and `saturated`, `lost` (NaN where they did not happen).
-    #[pyo3(signature = (x0, v0, trajectory, duration, output_dt, link_model, controller, rate, latency, arc_length, noise, top_noise, seed, steady, acceleration, lost, rtol=1e-6, atol=1e-8, friction=None))]
+    #[pyo3(signature = (x0, v0, trajectory, duration, output_dt, link_model, controllers, starts, transfers, rate, latency, arc_length, noise, top_noise, seed, steady_t, steady, acceleration, lost, rtol=1e-6, atol=1e-8, friction=None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate_closed<'py>(&self, py: Python<'py>, x0: PyReadonlyArray2<'py, f64>, v0: PyReadonlyArray2<'py, f64>, trajectory: [PyReadonlyArray1<'py, f64>; 7], duration: f64, output_dt: f64, link_model: &str,
-                            controller: System<'py>, rate: f64, latency: f64, arc_length: Vec<f64>, noise: f64, top_noise: f64, seed: u64, steady: PyReadonlyArray2<'py, f64>, acceleration: f64, lost: f64,
-                            rtol: f64, atol: f64, friction: Option<(f64, f64, f64)>) -> PyResult<Bound<'py, PyDict>> {
+                            controllers: Vec<System<'py>>, starts: Vec<f64>, transfers: Vec<PyReadonlyArray2<'py, f64>>, rate: f64, latency: f64, arc_length: Vec<f64>, noise: f64, top_noise: f64,
+                            seed: u64, steady_t: Vec<f64>, steady: PyReadonlyArray3<'py, f64>, acceleration: f64, lost: f64, rtol: f64, atol: f64,
+                            friction: Option<(f64, f64, f64)>) -> PyResult<Bound<'py, PyDict>> {
         let friction = friction_of(friction)?;
         let (x, v, trajectory, settings) = run_inputs(&x0, &v0, &trajectory, Settings { output_dt, rtol, atol, friction, ..Settings::rods(output_dt) }, link_model)?;
-        let system = Discrete { a: matrix(&controller.0), b: matrix(&controller.1), c: matrix(&controller.2), d: matrix(&controller.3) };
+        let controllers = controllers.iter().map(|c| Discrete { a: matrix(&c.0), b: matrix(&c.1), c: matrix(&c.2), d: matrix(&c.3) }).collect();
         let sensing = Sensing { rate, latency, arc_length, noise, top_noise, seed };
-        let steady = rows3(&steady, "steady")?;
+        let steady = steady.as_array();
+        if steady.shape()[2] != 3 {
+            return Err(to_py(Error::InvalidParameter { name: "steady", value: steady.shape()[2] as f64, allowed: "3 coordinates per marker".into() }));
+        }
+        let reference = steady.outer_iter().map(|m| m.outer_iter().map(|p| Vector3::new(p[0], p[1], p[2])).collect()).collect();
+        let schedule = Schedule { starts, controllers, transfers: transfers.iter().map(matrix).collect(), reference_t: steady_t, reference };
         let model = self.inner;
-        let out = compute(py, || simulate_closed(&model, &x, &v, &trajectory, duration, &settings, &system, &sensing, &steady, Limits { acceleration, lost }))?;
+        let out = compute(py, || simulate_closed(&model, &x, &v, &trajectory, duration, &settings, &schedule, &sensing, Limits { acceleration, lost }))?;
         let d = run_dict(py, out.run, model.links)?;
         d.set_item("frame_t", out.t.into_pyarray(py))?;
         let rows = |r: &[[f64; 3]]| Array2::from_shape_vec((r.len(), 3), r.iter().flatten().copied().collect()).map_err(internal);

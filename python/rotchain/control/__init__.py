@@ -17,4 +17,6 @@ the estimator that rebuilds the state from it, the loop they close, and its file
 - :mod:`.arm_check`: an arm following a held run's corrected path, joint by joint
 - :mod:`.mujoco_arm_hold`: the loop closed through the arm in MuJoCo
 - :mod:`.held_atlas`: the loop's verdict over an atlas's grid
+- :mod:`.schedule`: loops along a path, the estimate carried from one to the next
+- :mod:`.tracking`: a plan executed with the schedule's loops closed
 """

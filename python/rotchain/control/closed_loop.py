@@ -195,8 +195,8 @@ def hold(loop: Loop | Holder, duration: float = 10.0, *, model: LumpedModel | No
     zero = np.zeros(2)
     columns = [np.array([0.0, duration]), np.full(2, top[0]), zero, np.array([0.0, omega * duration]), np.full(2, omega), np.full(2, top[1]), zero]
     sensed = (markers.noise, TOP_NOISE) if noise is None else (float(noise), float(noise))
-    out = simulated._core.simulate_closed(x0, v0, columns, duration, output_dt, link_model, holder.system, sampling.rate, sampling.latency, list(markers.positions),
-                                          sensed[0], sensed[1], int(seed), reference, float(acceleration), positive("lost", lost), friction=core_values(friction))
+    out = simulated._core.simulate_closed(x0, v0, columns, duration, output_dt, link_model, [holder.system], [0.0], [], sampling.rate, sampling.latency,
+                                          list(markers.positions), sensed[0], sensed[1], int(seed), [0.0], reference[None], float(acceleration), positive("lost", lost), friction=core_values(friction))
     when = lambda x: None if np.isnan(x) else float(x)
     return HeldRun(out["t"], out["theta"], out["positions"], out["frame_t"], out["deviation"], out["rate"], out["command"], omega, steady,
                    when(out["saturated"]), when(out["lost"]))

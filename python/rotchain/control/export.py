@@ -72,9 +72,10 @@ class ExportedController:
             raise ValueError(f"the controller was designed for the chain {mine['chain']}, the model's is {theirs['chain']}")
 
 
-def system(loop: Loop) -> tuple[NDArray[np.float64], ...]:
+def system(loop: Loop, acting: bool = True) -> tuple[NDArray[np.float64], ...]:
     """``(A, B, C, D)`` of the loop's controller with its estimator, over ``xi = [estimate,
-    commands on their way]``."""
+    commands on their way]``; not ``acting``, the estimator alone, commanding nothing
+    (``C = D = 0``), so that a loop switched on later starts from a current estimate."""
     c, e = loop.controller, loop.estimator
     k, width = e.Phi.shape[0], c.gain.shape[1] - c.reduced.A.shape[0]
     K = np.hstack([loop.state_gain(), c.gain[:, c.reduced.A.shape[0]:]])
@@ -87,6 +88,8 @@ def system(loop: Loop) -> tuple[NDArray[np.float64], ...]:
     G = np.vstack([e.Gamma, np.eye(width)[:, :3]])
     C = -K
     B = np.vstack([e.gain, np.zeros((width, e.gain.shape[1]))])
+    if not acting:
+        return A0, B, np.zeros_like(C), np.zeros((3, B.shape[1]))
     return A0 + G @ C, B, C, np.zeros((3, B.shape[1]))
 
 

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from .kalman import Estimator
 from .lqr import Controller
+from .plant import Plant
 from .sampled import Sampling, delay_margin, growth, sampled
 
 
@@ -38,13 +39,17 @@ class Loop:
         k = c.reduced.A.shape[0]
         return c.gain[:, :k] @ c.reduced.project @ e.reduced.lift
 
-    def closed_loop(self, latency: float | None = None) -> tuple[NDArray[np.float64], float]:
+    def closed_loop(self, latency: float | None = None, plant: Plant | None = None) -> tuple[NDArray[np.float64], float]:
         """The loop's map over one period on ``[x_k, b_k, r_k]``, and its period, with the
-        true ``latency`` (s; by default the design's)."""
+        true ``latency`` (s; by default the design's), on ``plant`` (by default the one it
+        was designed on; another of the same links, such as a neighbour's along a path)."""
         c, e = self.controller, self.estimator
         s = c.sampling if latency is None else Sampling(c.sampling.rate, latency)
-        Phi, Gamma = sampled(c.plant.A, c.plant.B, s)
-        n, k = c.plant.states, e.Phi.shape[0]
+        true = c.plant if plant is None else plant
+        if true.states != c.plant.states:
+            raise ValueError(f"plant of {true.model.links} links: the loop was designed on {c.plant.model.links}")
+        Phi, Gamma = sampled(true.A, true.B, s)
+        n, k = true.states, e.Phi.shape[0]
         K_r, K_b = self.state_gain(), c.gain[:, c.reduced.A.shape[0]:]
         size, designed = Phi.shape[0], K_b.shape[1]
         # The controller weighs only the commands it planned for; a longer buffer's extra ones it ignores.
@@ -61,9 +66,10 @@ class Loop:
         M[size:, size:] = e.Phi - e.Gamma @ K_r - e.gain @ e.C
         return M, s.period
 
-    def growth(self, latency: float | None = None) -> float:
-        """The closed loop's largest growth rate (1/s): negative where it holds."""
-        return growth(*self.closed_loop(latency))
+    def growth(self, latency: float | None = None, plant: Plant | None = None) -> float:
+        """The closed loop's largest growth rate (1/s), on ``plant`` as
+        :meth:`closed_loop` takes it: negative where it holds."""
+        return growth(*self.closed_loop(latency, plant))
 
     def delay_margin(self, step: float | None = None, longest: float = 0.2) -> float:
         """The extra latency (s) the loop survives beyond its design's, in steps of ``step``

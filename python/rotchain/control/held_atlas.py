@@ -77,6 +77,14 @@ def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling()
     return atlas.with_closed_loop(growth, margin, gain, _record(model, sampling, markers, weights, disturbance, check, margins, failures, time.perf_counter() - start))
 
 
+def loop_settings(record: dict[str, Any]) -> tuple[Sampling, Markers, Weights, float]:
+    """The sampling, markers, weights and disturbance (m/s^2) of the loops whose record
+    (``metadata["closed_loop"]`` of a closed-loop atlas) is ``record``."""
+    w = record["weights"]
+    return (Sampling(record["rate"], record["latency"]), Markers(tuple(record["markers"]), record["noise"]), Weights(w["node"], w["top"], w["acceleration"]),
+            float(record["disturbance"]))
+
+
 def _record(model: LumpedModel, sampling: Sampling, markers: Markers, weights: Weights, disturbance: float, check: str, margins: bool,
             failures: list[str], seconds: float) -> dict[str, Any]:
     """How the loops were made, for the atlas's metadata."""

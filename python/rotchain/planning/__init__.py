@@ -13,4 +13,7 @@
 - :mod:`.dynamic_leg_search`: the search for a dynamic leg in the continuous controls
 - :mod:`.stitching`: plans and dynamic legs joined end to end
 - :mod:`.mode_survey`: every mode an atlas holds, tried from rest
+- :mod:`.feedback_planner`: plans through what the closed loop holds, with a gain schedule
+- :mod:`.held_search`: the closed-loop atlas's grid as a graph, searched lazily
+- :mod:`.held_walk`: walks in the cube, sampled by the shape's change and timed by its speed
 """

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
+from ..control.schedule import GainSchedule
 from ..kinematics.chain import Chain
 from ..robot.arm.joint_trajectory import JointTrajectory, joint_trajectory
 from ..robot.arm.placement import best_fixed_end, plan_controls
@@ -24,14 +25,15 @@ if TYPE_CHECKING:
     from ..robot.arm.arm import Arm
     from typing_extensions import NotRequired
 
-#: The version of the plan files written. Version 4 names the legs' largest ``lambda_max``
+#: The version of the plan files written. Version 5 may hold a gain schedule (``feedback``,
+#: :class:`~rotchain.control.schedule.GainSchedule`); version 4 names the legs' largest ``lambda_max``
 #: ``leg_lambda`` (``edge_lambda`` before); version 3 records the whole model
 #: (:meth:`~rotchain.LumpedModel.to_metadata`), its link masses and eigensolver included;
 #: versions 1 to 3 are read too, version 1 having no dynamic legs.
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 
 #: The versions of the plan files read.
-READABLE = (1, 2, 3, 4)
+READABLE = (1, 2, 3, 4, 5)
 
 
 class VerdictRecord(TypedDict):
@@ -106,6 +108,11 @@ class Plan:
         (``success``, ``distance`` in goal radii, ``runs``, ``links`` of each ensemble that
         judged it). The trajectory's ``dynamic`` column is 1 on them and
         their holds.
+    feedback : dict or None
+        For a plan made with the robot watching the chain
+        (:func:`~rotchain.planning.feedback_planner.plan_with_feedback`), its gain schedule's
+        record (:meth:`~rotchain.control.schedule.GainSchedule.to_record`, read back by
+        :meth:`gain_schedule`) with ``legs``, each leg's kind; None for an open-loop plan.
     """
 
     waypoints: list[tuple[float, float, float]]
@@ -116,6 +123,7 @@ class Plan:
     reason: str | None = None
     model: Mapping[str, Any] | None = None
     dynamic: list[DynamicRecord] = field(default_factory=list)
+    feedback: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.trajectory is not None:
@@ -150,6 +158,7 @@ class Plan:
             "reason": self.reason,
             "model": self.model,
             "dynamic": self.dynamic,
+            "feedback": self.feedback,
         }
         with open(path, "w") as fh:
             json.dump(doc, fh)
@@ -167,7 +176,21 @@ class Plan:
         traj = None if doc["trajectory"] is None else Trajectory.of(doc["trajectory"])
         # Files of formats 1 to 3 call the legs' largest lambda_max "edge_lambda".
         leg_lambda = doc["leg_lambda" if doc["format_version"] >= 4 else "edge_lambda"]
-        return cls([tuple(w) for w in doc["waypoints"]], doc["goals"], leg_lambda, traj, None, doc["reason"], doc.get("model"), doc.get("dynamic", []))
+        plan = cls([tuple(w) for w in doc["waypoints"]], doc["goals"], leg_lambda, traj, None, doc["reason"], doc.get("model"), doc.get("dynamic", []), doc.get("feedback"))
+        if plan.feedback is not None:
+            plan.gain_schedule()
+        return plan
+
+    def gain_schedule(self) -> GainSchedule:
+        """The loops that hold the chain along a plan made with feedback, checked against
+        the plan's chain; a ValueError for an open-loop plan or a schedule that does not
+        fit (:meth:`GainSchedule.from_record <rotchain.control.schedule.GainSchedule.from_record>`)."""
+        if self.feedback is None:
+            raise ValueError("the plan is open loop: it has no gain schedule")
+        schedule = GainSchedule.from_record(self.feedback, self.model)
+        if self.trajectory is not None and len(schedule.starts) and schedule.reference_t[-1] > self.trajectory["t"][-1] + 1e-9:
+            raise ValueError(f"the gain schedule runs to {schedule.reference_t[-1]:.3f} s, beyond the plan's trajectory ({self.trajectory['t'][-1]:.3f} s)")
+        return schedule
 
     def checked_legs(self) -> tuple[int, int]:
         """How many of the search graph's candidate legs the planner checked by continuation

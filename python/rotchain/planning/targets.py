@@ -71,6 +71,17 @@ def resolve(atlas: Atlas, chain: Chain, spec: Target, usable: NDArray[np.bool_],
         if not best:
             raise ValueError(f"{what}: no stable feasible configuration of {spec} in the atlas")
         return best
+    idx = grid_point(atlas, spec, what)
+    if not atlas.stable[idx]:
+        raise ValueError(f"{what} {atlas.configuration(idx)} is not stable (lambda_max = {atlas.lambda_max[idx]:.3g} 1/s)")
+    if not usable[idx]:
+        raise ValueError(f"{what} {atlas.configuration(idx)} is not feasible for the robot")
+    return [int(np.ravel_multi_index(idx, atlas.shape))]
+
+
+def grid_point(atlas: Atlas, spec: Sequence[float], what: str) -> tuple[int, int, int]:
+    """The atlas's grid point nearest the configuration ``spec``, ``(Lbar, Tbar, c)``; a
+    ValueError where it is not one or lies outside the atlas."""
     try:
         L, T, c = (float(x) for x in spec)
     except (TypeError, ValueError):
@@ -78,12 +89,8 @@ def resolve(atlas: Atlas, chain: Chain, spec: Target, usable: NDArray[np.bool_],
     for name, v, axis in (("Lbar", L, atlas.Lbar), ("Tbar", T, atlas.Tbar), ("c", c, atlas.c)):
         if not (axis[0] <= v <= axis[-1]):
             raise ValueError(f"{what}: {name} = {v} is outside the atlas ({axis[0]:g} to {axis[-1]:g})")
-    idx = tuple(int(np.argmin(np.abs(axis - v))) for axis, v in ((atlas.Lbar, L), (atlas.Tbar, T), (atlas.c, c)))
-    if not atlas.stable[idx]:
-        raise ValueError(f"{what} {atlas.configuration(idx)} is not stable (lambda_max = {atlas.lambda_max[idx]:.3g} 1/s)")
-    if not usable[idx]:
-        raise ValueError(f"{what} {atlas.configuration(idx)} is not feasible for the robot")
-    return [int(np.ravel_multi_index(idx, atlas.shape))]
+    i, j, k = (int(np.argmin(np.abs(axis - v))) for axis, v in ((atlas.Lbar, L), (atlas.Tbar, T), (atlas.c, c)))
+    return i, j, k
 
 
 class CutOff(Exception):

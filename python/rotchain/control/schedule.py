@@ -1,0 +1,190 @@
+"""A gain schedule: loops designed at configurations along a path through the cube, each
+taking over at its time, the estimate carried from one to the next, and the loops checked
+between their configurations, not only at them (``docs/control.md``).
+
+Each loop is the default one (:func:`~rotchain.control.lqr.design` and
+:func:`~rotchain.control.kalman.kalman`) of the model at its configuration. When loop
+``k + 1`` takes over, its estimate is loop ``k``'s lifted to the full state and projected
+on loop ``k + 1``'s slow modes, ``r' = P_{k+1} L_k r``, and the commands on their way go
+on; the markers' reference moves with the path (the steady markers of each configuration,
+linear between them). The check between configurations is the frozen loop of
+configuration ``k`` on the plant halfway to ``k + 1``: a schedule is as dense as the
+plant's change lets one loop hold the next's plant.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..lumped.model import LumpedModel
+from ..stability.atlas_variables import STABILITY_TOLERANCE
+from .export import system
+from .feedback import Loop
+from .kalman import DISTURBANCE, kalman
+from .lqr import Weights, design
+from .plant import Plant
+from .sampled import Sampling
+from .sensing import Markers, on_links
+
+#: The version of the schedule's record in a plan file.
+RECORD_VERSION = 1
+#: The most (a share) a loop may amplify the chain's deviation over its dwell, on its own
+#: plant or on the plant halfway to the next loop's configuration (``growth x dwell``):
+#: lightly damped modes that no loop acts on may grow slowly there, and do for the dwell
+#: alone.
+BETWEEN = 0.01
+#: The largest growth rate (1/s) of the last loop, which holds the goal for good, that
+#: counts as held: the full plant's check is uncertain by about 1e-5 1/s, its stiff axial
+#: modes' real parts unresolved in double precision (``docs/control.md``).
+RESOLVED = 1e-4
+
+
+@dataclass(frozen=True)
+class GainSchedule:
+    """Discrete controllers ``(A, B, C, D)`` (:func:`~rotchain.control.export.system`)
+    designed at ``configurations`` (rows ``(Lbar, Tbar, c)``) of ``model``, controller
+    ``k`` taking over at ``starts[k]`` (s); ``transfers[k]`` maps controller ``k``'s state
+    onto controller ``k + 1``'s; ``reference`` the markers' steady positions at each
+    configuration with the top at the chain's controls (``(configurations, markers,
+    3)``, m, the robot's frame) at the times
+    ``reference_t``; the loops' ``sampling`` and ``markers``; ``growth`` each loop's
+    largest growth rate at its own configuration and ``between`` each loop's on the plant
+    halfway to the next (1/s; the last NaN). Where the chain is stable alone and the
+    loop would not hold it, the loop only watches (its estimator runs, it commands
+    nothing) and its growth rates are the open loop's."""
+
+    model: LumpedModel
+    configurations: NDArray[np.float64]
+    starts: NDArray[np.float64]
+    systems: list[tuple[NDArray[np.float64], ...]]
+    transfers: list[NDArray[np.float64]]
+    reference_t: NDArray[np.float64]
+    reference: NDArray[np.float64]
+    sampling: Sampling
+    markers: Markers
+    growth: NDArray[np.float64]
+    between: NDArray[np.float64]
+
+    @property
+    def held(self) -> bool:
+        """Whether every loop holds, over its dwell, its own plant and the plant halfway to
+        the next (:data:`BETWEEN`), and the last its own for good (:data:`RESOLVED`)."""
+        dwell = np.diff(self.starts)
+        return bool(np.all(np.maximum(self.growth[:-1], self.between[:-1]) * dwell <= BETWEEN) and self.growth[-1] <= RESOLVED)
+
+    def to_record(self) -> dict[str, Any]:
+        """The schedule as plain lists, for a plan's JSON file (``docs/planning.md``)."""
+        return {
+            "version": RECORD_VERSION, "model": self.model.to_metadata(),
+            "rate": self.sampling.rate, "latency": self.sampling.latency,
+            "markers": {"arc_length": list(self.markers.positions), "noise": self.markers.noise},
+            "configurations": self.configurations.tolist(), "starts": self.starts.tolist(),
+            "controllers": [{name: np.asarray(m).tolist() for name, m in zip("ABCD", s)} for s in self.systems],
+            "transfers": [m.tolist() for m in self.transfers],
+            "reference_t": self.reference_t.tolist(), "reference": self.reference.tolist(),
+            "growth": self.growth.tolist(), "between": [None if np.isnan(x) else x for x in self.between.tolist()],
+        }
+
+    @classmethod
+    def from_record(cls, record: Mapping[str, Any], model: Mapping[str, Any] | None = None) -> GainSchedule:
+        """The schedule of a plan file's record, checked: a ValueError names what does not
+        fit (its chain or links against the plan's ``model``, its sensing, or a controller's
+        size), or what is missing."""
+        try:
+            return _from_record(record, model)
+        except (KeyError, TypeError, IndexError) as e:
+            raise ValueError(f"the plan's gain schedule is incomplete or truncated: {type(e).__name__} {e}") from None
+
+
+def _from_record(record: Mapping[str, Any], plan_model: Mapping[str, Any] | None) -> GainSchedule:
+    if record.get("version") != RECORD_VERSION:
+        raise ValueError(f"the plan's gain schedule is of version {record.get('version')!r}, not {RECORD_VERSION}")
+    m = record["model"]
+    if plan_model is not None and m["chain"] != plan_model["chain"]:
+        raise ValueError(f"the gain schedule was designed for the chain {m['chain']}, the plan's is {plan_model['chain']}")
+    model = LumpedModel.from_metadata(m)
+    sampling, markers = Sampling(float(record["rate"]), float(record["latency"])), Markers(tuple(float(s) for s in record["markers"]["arc_length"]), float(record["markers"]["noise"]))
+    systems = [tuple(np.asarray(c[name], dtype=np.float64) for name in "ABCD") for c in record["controllers"]]
+    configurations, starts = np.asarray(record["configurations"], dtype=np.float64), np.asarray(record["starts"], dtype=np.float64)
+    reference = np.asarray(record["reference"], dtype=np.float64)
+    schedule = GainSchedule(model, configurations, starts, systems, [np.asarray(t, dtype=np.float64) for t in record["transfers"]],
+                            np.asarray(record["reference_t"], dtype=np.float64), reference, sampling, markers,
+                            np.asarray(record["growth"], dtype=np.float64), np.array([np.nan if x is None else x for x in record["between"]], dtype=np.float64))
+    check_schedule(schedule)
+    return schedule
+
+
+def check_schedule(s: GainSchedule) -> None:
+    """Refuses a schedule whose parts do not fit one another, naming the part."""
+    n, markers = len(s.systems), len(s.markers.positions)
+    if n == 0 or s.configurations.shape != (n, 3) or s.starts.shape != (n,) or len(s.transfers) != n - 1:
+        raise ValueError(f"the gain schedule's {n} controllers do not match its {len(s.configurations)} configurations, {len(s.starts)} starts and {len(s.transfers)} transfers")
+    measured = 3 * markers + 3
+    for k, (A, B, C, D) in enumerate(s.systems):
+        if A.shape[0] != A.shape[1] or B.shape != (A.shape[0], measured) or C.shape != (3, A.shape[0]) or D.shape != (3, measured):
+            raise ValueError(f"controller {k} of the gain schedule does not fit its {markers} markers: A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}")
+    if s.reference.shape != (len(s.reference_t), markers, 3):
+        raise ValueError(f"the gain schedule's reference has shape {s.reference.shape}, not ({len(s.reference_t)}, {markers}, 3)")
+
+
+def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLike, sampling: Sampling = Sampling(), markers: Markers = Markers.even(),
+                  weights: Weights = Weights(), disturbance: float = DISTURBANCE) -> GainSchedule:
+    """The loops of ``model`` at ``configurations`` (rows ``(Lbar, Tbar, c)``), which a
+    path reaches at ``times`` (s, ascending from 0), loop ``k`` taking over halfway
+    between the times of configurations ``k - 1`` and ``k``, checked at and between their
+    configurations.
+
+    >>> import rotchain
+    >>> model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
+    >>> s = gain_schedule(model, [(11.0, 1.0, 0.6), (11.0, 1.05, 0.6)], [0.0, 1.0])
+    >>> s.held, s.starts.tolist(), [m.shape for m in s.transfers] == [(s.systems[1][0].shape[0], s.systems[0][0].shape[0])]
+    (True, [0.0, 0.5], True)
+    """
+    q = np.atleast_2d(np.asarray(configurations, dtype=np.float64))
+    t = np.asarray(times, dtype=np.float64)
+    if q.shape[1] != 3 or len(t) != len(q) or t[0] != 0 or np.any(np.diff(t) <= 0):
+        raise ValueError(f"times = {t.tolist()} must be ascending times from 0 s, one per configuration ({len(q)})")
+    plants = [Plant.at(model, *row) for row in q]
+    loops = [Loop(design(p, weights, sampling), kalman(p, markers, sampling, disturbance)) for p in plants]
+    middle = 0.5 * (q[:-1] + q[1:])
+    halfway = [Plant.at(model, *row) for row in middle]
+    growth = np.array([loop.growth() for loop in loops])
+    between = np.array([loop.growth(plant=p) for loop, p in zip(loops, halfway)] + [np.nan])
+    # Where the chain holds itself and the loop would not, the loop only watches.
+    alone = np.array([model.lambda_max(*row) for row in q])
+    watching = (alone <= STABILITY_TOLERANCE) & (growth > STABILITY_TOLERANCE)
+    growth[watching] = alone[watching]
+    for k in np.flatnonzero(watching[:-1]):
+        between[k] = model.lambda_max(*middle[k])
+    systems = [system(loop, acting=not w) for loop, w in zip(loops, watching)]
+    transfers = [_transfer(a, b, s[0].shape[0] - a.estimator.Phi.shape[0]) for a, b, s in zip(loops[:-1], loops[1:], systems)]
+    # The robot holds the top at the chain's controls, a discretisation error from the
+    # lumped equilibrium's own top: the markers' reference is the shape with the top there.
+    f = model.chain.forward(q[:, 0], q[:, 1], q[:, 2])
+    shapes = model._core.steady_shapes(np.ascontiguousarray(q), np.ascontiguousarray(np.column_stack([f["r"], f["h"]])), model.mass == "rods")
+    reference = np.stack([on_links(markers.positions, x) for x in shapes])
+    starts = np.concatenate([[0.0], 0.5 * (t[:-1] + t[1:])])
+    return GainSchedule(model, q, starts, systems, transfers, t, reference, sampling, markers,
+                        growth, between)
+
+
+def _transfer(a: Loop, b: Loop, width: int) -> NDArray[np.float64]:
+    """The map of loop ``a``'s controller state onto loop ``b``'s: the estimate through the
+    full state, the ``width`` commands on their way as they are."""
+    ea, eb = a.estimator, b.estimator
+    ka, kb = ea.Phi.shape[0], eb.Phi.shape[0]
+    T = np.zeros((kb + width, ka + width))
+    T[:kb, :ka] = eb.reduced.project @ ea.reduced.lift
+    T[kb:, ka:] = np.eye(width)
+    return T
+
+
+def schedule_systems(schedule: GainSchedule) -> Sequence[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]]:
+    """The controllers as the core takes them: contiguous arrays."""
+    c = np.ascontiguousarray
+    return [(c(A), c(B), c(C), c(D)) for A, B, C, D in schedule.systems]

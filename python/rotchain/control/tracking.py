@@ -1,0 +1,108 @@
+"""A plan executed with the loop closed: the robot follows the plan's timed controls and
+adds the correction of a gain schedule's controllers, each in turn, the markers seen
+against the steady shape of the configuration the plan has reached (``docs/control.md``).
+
+The run starts on the simulated chain's steady shape at the plan's first configuration
+(its counterpart for a drawn chain, the controls scaled by its length, as open-loop
+ensembles run a plan) and is judged against the steady shape of the plan's last
+configuration: :func:`~rotchain.control.closed_loop.held` on it says whether the chain
+ended there.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._core import ConvergenceError
+from .._checks import choice, count, positive, thread_count
+from ..kinematics.chain import Chain
+from ..lumped.friction import JointFriction, core_values
+from ..lumped.model import LumpedModel
+from ..robot.trajectory import Trajectory
+from ..simulation.simulator import LINK_MODELS
+from ..simulation.start_state import start_state
+from ..robot.end_effector import trajectory_columns
+from ..simulation.planar_modes import goal_frames, planar_modes
+from ..simulation.uncertainty import ModelDraw, Uncertainty
+from ..simulation.verdicts import MODE_SHARE, NEAR
+from .closed_loop import ACCELERATION, LOST, HeldRun
+from .kalman import TOP_NOISE
+from .schedule import GainSchedule, schedule_systems
+
+
+def track(schedule: GainSchedule, trajectory: Trajectory, *, hold: float = 0.0, draw: ModelDraw | None = None, links: int | None = None, link_model: str = "rods",
+          output_dt: float = 0.02, seed: int = 0, acceleration: float = ACCELERATION, lost: float = LOST, friction: JointFriction | None = None) -> HeldRun:
+    """Simulates ``trajectory`` and ``hold`` s more at its end with the loop of
+    ``schedule`` closed: on its model at ``links`` links (by default its own), or on
+    ``draw``'s model (drawn from an uncertainty, its friction added to ``friction``); the
+    run's ``steady`` is the simulated chain's steady shape at the last configuration, its
+    ``omega`` the rotation speed there."""
+    choice("link_model", link_model, LINK_MODELS)
+    output_dt, hold = positive("output_dt", output_dt), float(hold)
+    if not (np.isfinite(hold) and hold >= 0):
+        raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+    if draw is not None and links is not None:
+        raise ValueError("give links (the schedule's chain at another link count) or draw (a model drawn from an uncertainty), not both")
+    simulated = draw.model if draw is not None else schedule.model.with_links(count("links", links, 2)) if links is not None else schedule.model
+    scale = 1.0 if draw is None else draw.length_factor
+    run_controls = trajectory if draw is None else draw.trajectory(trajectory)
+    first, last = (_simulated_configuration(schedule.model.chain, q, draw) for q in (schedule.configurations[0], schedule.configurations[-1]))
+    x0, v0 = start_state(simulated, first, run_controls, link_model)
+    duration = float(trajectory["t"][-1]) + hold
+    friction = draw.friction_with(friction) if draw is not None else friction
+    s = schedule
+    out = simulated._core.simulate_closed(x0, v0, trajectory_columns(run_controls), duration, output_dt, link_model, schedule_systems(s), s.starts.tolist(), list(s.transfers),
+                                          s.sampling.rate, s.sampling.latency, list(s.markers.positions), s.markers.noise, TOP_NOISE, int(seed), s.reference_t.tolist(),
+                                          np.ascontiguousarray(s.reference * scale), float(acceleration), positive("lost", lost), friction=core_values(friction))
+    end = np.array([[run_controls["r"][-1], run_controls["h"][-1]]])
+    steady = simulated._core.steady_shapes(np.array([last]), end, link_model == "rods")[0]
+    when = lambda x: None if np.isnan(x) else float(x)
+    return HeldRun(out["t"], out["theta"], out["positions"], out["frame_t"], out["deviation"], out["rate"], out["command"], float(run_controls["omega"][-1]), steady,
+                   when(out["saturated"]), when(out["lost"]))
+
+
+def _simulated_configuration(chain: Chain, q: NDArray[np.float64], draw: ModelDraw | None) -> tuple[float, float, float]:
+    """The simulated chain's configuration at the nominal one ``q``'s controls."""
+    if draw is None:
+        return float(q[0]), float(q[1]), float(q[2])
+    c = draw.counterpart(chain.configuration(*q))
+    return c.Lbar, c.Tbar, c.c
+
+
+def track_ensemble(schedule: GainSchedule, trajectory: Trajectory, runs: int = 20, uncertainty: Uncertainty = Uncertainty(), *, seed: int = 0,
+                   threads: int | None = None, **options: Any) -> list[HeldRun | None]:
+    """``runs`` runs of :func:`track`, run ``k`` on the model drawn from ``uncertainty``
+    by ``seed`` and ``k`` (its marker noise from the same), in parallel on ``threads``
+    (all cores by default); None for a run whose integration broke down (the chain
+    flung about faster than its step can follow: lost)."""
+    runs = count("runs", runs, 1)
+    draws = [uncertainty.draw(schedule.model, seed, k) for k in range(runs)]
+
+    def one(k: int) -> HeldRun | None:
+        try:
+            return track(schedule, trajectory, draw=draws[k], seed=seed + k, **options)
+        except ConvergenceError:
+            return None
+
+    with ThreadPoolExecutor(max_workers=thread_count(threads) or os.cpu_count()) as pool:
+        return list(pool.map(one, range(runs)))
+
+
+def settled(run: HeldRun, chain: Chain, goal: Sequence[float], hold: float) -> bool:
+    """Whether ``run`` ended in the configuration ``goal``'s mode near its shape, as an
+    open-loop ensemble's runs are judged (:mod:`rotchain.simulation.verdicts`): not lost,
+    and over its last ``hold`` s at least ``MODE_SHARE`` of its frames in the goal's mode
+    at a median distance of at most ``NEAR`` goal radii from the goal's shape."""
+    if run.lost is not None:
+        return False
+    last = run.t >= run.t[-1] - float(hold) - 1e-9
+    L, T, c = (float(x) for x in goal)
+    q = chain.configuration(L, T, c)
+    inside, distance = goal_frames(chain, planar_modes(run.positions[last]), q, NEAR)
+    return bool(inside.mean() >= MODE_SHARE and np.median(distance) <= NEAR * float(np.abs(q.rho).max()))

@@ -1,0 +1,172 @@
+"""Plans with the robot watching the chain: a walk through the configurations the closed
+loop holds, from rest into a goal, with the gain schedule that holds the chain on it
+(``docs/planning.md``).
+
+Over a closed-loop atlas (:func:`~rotchain.control.held_atlas.held_atlas`) the nodes are
+the configurations the loop holds and the robot can hold the controls of, the start (the
+chain at rest, stable alone) among them; the legs join neighbouring grid points
+(:mod:`~rotchain.planning.held_search`). The path found is merged into straight segments
+in the cube, sampled as a walk (:mod:`~rotchain.planning.held_walk`), timed, and given a
+loop at each sample (:func:`~rotchain.control.schedule.gain_schedule`), checked at each
+and between each and the next; the plan records the schedule, so another simulator or a
+robot can replay it with its feedback from the file alone.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._checks import count, positive
+from ..control.held_atlas import loop_settings
+from ..control.schedule import RESOLVED, GainSchedule, gain_schedule
+from ..lumped.model import LumpedModel
+from ..robot.manipulator import Manipulator
+from .held_search import HeldGraph, check_legs, held_graph
+from .held_walk import ACCELERATION, SPEED, STEP, Walk, sample_walk, shapes_at, walk_times, walk_trajectory
+from .plans import Plan
+from .targets import Mode, Target, grid_point, resolve
+
+if TYPE_CHECKING:
+    from ..stability.atlas import Atlas
+
+#: What a feedback plan calls its legs, walks through what the loop holds.
+WALK = "held walk"
+#: The least largest radius (m) of a mode's goal: the loops, designed on few links, hold a
+#: chain of more links a millimetre or two off its own steady shape, which must be small
+#: beside the shape (the third mode's nearest goal from rest is 7.5 mm wide).
+GOAL_RADIUS = 0.02
+#: The least slack (m) between the top and the chain's full length at the configurations a
+#: walk passes: the loop's corrections move the top by tenths of a millimetre, and a
+#: taut chain cannot follow a top moved beyond its length.
+SLACK = 1e-3
+
+
+def plan_with_feedback(atlas: Atlas, start: Target, goal: Target, robot: Manipulator, hold: float = 5.0, step: float = STEP, speed: float = SPEED,
+                       acceleration: float = ACCELERATION, max_rounds: int = 500, threads: int | None = None) -> Plan:
+    """Plans a walk over the closed-loop ``atlas`` from ``start`` (``"rest"`` or ``(Lbar,
+    Tbar, c)``, stable alone), through configurations the loop holds and whose top has
+    :data:`SLACK` to spare, into ``goal`` (a :class:`~rotchain.Mode`, ending at a
+    configuration held with its six neighbours where there is one, or ``(Lbar, Tbar, c)``), held ``hold`` s
+    there, its steady shape moving at most ``speed`` (m/s) and ``acceleration`` (m/s^2),
+    a loop every ``step`` (m) of its largest node move, checked lazily for at most
+    ``max_rounds`` rounds on ``threads`` threads.
+
+    >>> import rotchain
+    >>> from rotchain.control.held_atlas import held_atlas
+    >>> model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
+    >>> atlas = held_atlas(rotchain.sweep(model, [10.0, 11.0], [0.8, 1.0], [0.55, 0.6], progress=False), progress=False)
+    >>> p = plan_with_feedback(atlas, (10.0, 0.8, 0.55), (11.0, 1.0, 0.6), rotchain.Manipulator(), hold=1.0)
+    >>> p.found, p.feedback["legs"], p.gain_schedule().held
+    (True, ['held walk'], True)
+    """
+    if atlas.closed_loop_growth is None:
+        raise ValueError("planning with feedback needs a closed-loop atlas: rotchain.control.held_atlas (rotchain control --atlas) makes one")
+    hold, speed, acceleration, step = float(hold), positive("speed", speed), positive("acceleration", acceleration), positive("step", step)
+    if not (np.isfinite(hold) and hold >= 0):
+        raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+    began = time.perf_counter()
+    model = LumpedModel.from_metadata(atlas.metadata).with_links(int(atlas.metadata["closed_loop"]["links"]))
+    feasible = atlas.feasible(robot) & (model.chain.length - np.hypot(atlas.data["r"], atlas.data["h"]) >= SLACK)
+    held = (atlas.held | atlas.stable) & feasible
+    starts = resolve(atlas, model.chain, start, atlas.stable & feasible, "start")
+    goals = _goal_nodes(atlas, model, goal, held)
+    nodes = held.copy()
+    nodes.flat[starts] = True
+    graph = held_graph(atlas, model, nodes, robot, speed)
+    path = _search(graph, starts, goals, atlas, model, step, count("max_rounds", max_rounds, 1), threads)
+    if isinstance(path, str):
+        return Plan.failed(path, model.to_metadata())
+    return _walk_plan(atlas, model, robot, _corners(atlas, path), hold, step, speed, acceleration, time.perf_counter() - began)
+
+
+def _goal_nodes(atlas: Atlas, model: LumpedModel, goal: Target, held: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """The grid points (flat) a walk may end at: of a mode, those held whose shape is at
+    least :data:`GOAL_RADIUS` wide, with their six neighbours held and of the mode (or,
+    where none is, all of them): a goal at the mode's edge may lie in the next mode for a
+    chain a little longer or heavier; a configuration's own grid point, which must be held."""
+    if isinstance(goal, Mode):
+        mine = np.flatnonzero(held & goal.mask(atlas))
+        L, T, C = (np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")[k].ravel()[mine] for k in range(3))
+        shapes, _ = shapes_at(model, np.column_stack([L, T, C]))
+        mine = mine[np.hypot(shapes[..., 0], shapes[..., 1]).max(axis=1) >= GOAL_RADIUS]
+        if not len(mine):
+            raise ValueError(f"goal {goal}: no configuration of it in the atlas at least {1e3 * GOAL_RADIUS:g} mm wide is held (by the loop or alone) "
+                             "and feasible for the robot")
+        inner = mine[_inner(held & goal.mask(atlas)).ravel()[mine]]
+        return inner if len(inner) else mine
+    if isinstance(goal, str):
+        raise ValueError(f"goal = {goal!r}: a goal is a Mode or (Lbar, Tbar, c)")
+    idx = grid_point(atlas, goal, "goal")
+    if not held[idx]:
+        raise ValueError(f"goal {atlas.configuration(idx)} is not held by the loop (growth {atlas.data['closed_loop_growth'][idx]:.3g} 1/s) or not feasible for the robot")
+    return np.array([np.ravel_multi_index(idx, atlas.shape)])
+
+
+def _inner(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The points of ``mask`` whose six grid neighbours are in it too."""
+    inner = mask.copy()
+    padded = np.pad(mask, 1)
+    for axis in range(3):
+        for shift in (-1, 1):
+            inner &= np.roll(padded, shift, axis=axis)[1:-1, 1:-1, 1:-1]
+    return inner
+
+
+def _search(graph: HeldGraph, starts: list[int], goals: NDArray[np.int64], atlas: Atlas, model: LumpedModel, step: float, max_rounds: int,
+            threads: int | None) -> list[int] | str:
+    """The quickest path whose legs all hold, or why there is none."""
+    for _ in range(max_rounds):
+        path = graph.shortest(starts, goals)
+        if path is None:
+            return (f"no walk through configurations the loop holds joins the start to the goal: {int(graph.failed.sum())} of the {len(graph.i)} legs "
+                    f"between held neighbours failed their check ({int(graph.checked.sum())} checked)")
+        legs = [k for k in graph.legs(path) if not graph.checked[k]]
+        if not legs:
+            return path
+        check_legs(graph, legs, atlas, model, step, threads)
+    return f"the lazy search for a walk found no held path in {max_rounds} rounds ({int(graph.failed.sum())} legs failed)"
+
+
+def _corners(atlas: Atlas, path: list[int]) -> NDArray[np.float64]:
+    """The path's grid points where it turns, as configurations: consecutive legs along
+    the same grid direction merge into one straight segment."""
+    grid = np.array(np.unravel_index(path, atlas.shape)).T
+    if len(grid) > 2:
+        turns = np.any(np.diff(grid[1:] - grid[:-1], axis=0) != 0, axis=1)
+        grid = grid[np.concatenate([[True], turns, [True]])]
+    return np.array([atlas.configuration(tuple(g)) for g in grid])
+
+
+def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, corners: NDArray[np.float64], hold: float, step: float, speed: float,
+               acceleration: float, searched: float) -> Plan:
+    """The plan along ``corners``: the walk, its timing, the gain schedule at its samples."""
+    if len(corners) < 2:
+        corners = np.vstack([corners, corners])
+    walk = sample_walk(model, corners, step)
+    times = walk_times(walk, robot, speed, acceleration)
+    sampling, markers, weights, disturbance = loop_settings(atlas.metadata["closed_loop"])
+    schedule = gain_schedule(model, walk.configurations, times, sampling, markers, weights, disturbance)
+    lam = np.array([model.lambda_max(*q) for q in walk.configurations])
+    trajectory = walk_trajectory(walk, model.chain, times, hold)
+    trajectory = trajectory.with_columns(lambda_max=np.interp(trajectory["t"], times, lam))
+    legs = [float(lam[a:b + 1].max()) for a, b in zip(walk.corners[:-1], walk.corners[1:])]
+    record = {**schedule.to_record(), "legs": [WALK] * len(legs), "held": schedule.held, "seconds": searched, "samples": len(walk.configurations)}
+    plan = Plan([(float(L), float(T), float(c)) for L, T, c in corners], [len(corners) - 1], legs, trajectory, None, None, model.to_metadata(), feedback=record)
+    if not schedule.held:
+        return Plan.failed(f"the gain schedule along the walk does not hold the chain: {_worst(schedule, walk)}", model.to_metadata())
+    return plan
+
+
+def _worst(schedule: GainSchedule, walk: Walk) -> str:
+    """Where along the walk the schedule fails, in words."""
+    if schedule.growth[-1] > RESOLVED:
+        return f"its last loop, at the goal, grows at {schedule.growth[-1]:.3g} 1/s"
+    dwell = np.diff(schedule.starts)
+    j = int(np.argmax(np.maximum(schedule.growth[:-1], schedule.between[:-1]) * dwell))
+    where = tuple(float(x) for x in np.round(walk.configurations[j], 4))
+    return (f"the loop at {where} lets its own plant grow {schedule.growth[j] * dwell[j]:.2%} and the plant halfway to the next "
+            f"{schedule.between[j] * dwell[j]:.2%} over its {dwell[j]:.3g} s")

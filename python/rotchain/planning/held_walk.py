@@ -1,0 +1,149 @@
+"""Walks through the cube with the robot watching the chain: a path of straight segments
+in ``(Lbar, Tbar, c)``, not in the controls, sampled as densely as the chain's steady
+shape changes along it, timed by how fast that shape may move, and executed with a loop
+at every sample (``docs/planning.md``).
+
+In the cube a path goes on through a fold of the control map, where the controls turn
+back, and through shapes the chain cannot hold alone: the loop holds them. The shapes
+are those of the loops' model (its lumped equilibria); consecutive samples differ by at
+most ``step`` in any node's position, and the shape moves at most ``speed`` (m/s) with
+``acceleration`` (m/s^2), the controls within the robot's rates and accelerations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._core import ConvergenceError
+from ..kinematics.chain import Chain
+from ..lumped.model import LumpedModel
+from ..robot.manipulator import Manipulator
+from ..robot.trajectory import Trajectory
+
+#: The largest move of any node (m) between consecutive samples of a walk, and so between
+#: the configurations of consecutive loops of its gain schedule.
+STEP = 2e-3
+#: The largest relative change of the rotation speed between consecutive samples: the
+#: loops' plants change with it more than with the shape (a loop designed at one speed
+#: loses the plant at 30 % faster, measured at the slowest rotation).
+OMEGA_STEP = 0.01
+#: The fastest (m/s) and the largest acceleration (m/s^2) of any node of the steady shape
+#: along a walk, unless a call says otherwise.
+SPEED, ACCELERATION = 5e-3, 5e-3
+#: The most samples one segment may take: more, and its shape jumps (the model's
+#: equilibrium changes branch between neighbouring configurations).
+MOST_SAMPLES = 2048
+
+
+@dataclass(frozen=True)
+class Walk:
+    """A sampled walk: ``configurations`` (rows ``(Lbar, Tbar, c)``), the steady
+    ``shapes`` there (``(samples, N+1, 3)``, m, rotating frame), the signed ``controls``
+    ``(r, omega, h)``, and ``corners``, the indices of the segments' ends."""
+
+    configurations: NDArray[np.float64]
+    shapes: NDArray[np.float64]
+    controls: NDArray[np.float64]
+    corners: list[int]
+
+    def moves(self) -> NDArray[np.float64]:
+        """Each step's largest node move (m)."""
+        return np.linalg.norm(np.diff(self.shapes, axis=0), axis=-1).max(axis=1)
+
+
+def shapes_at(model: LumpedModel, configurations: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The model's steady shapes at ``configurations`` (NaN where its equilibrium does
+    not converge) and their signed controls."""
+    q = np.ascontiguousarray(configurations, dtype=np.float64)
+    f = model.chain.forward(q[:, 0], q[:, 1], q[:, 2])
+    controls = np.column_stack([f["r"], f["omega"], f["h"]])
+    return _shapes(model, q, np.ascontiguousarray(controls[:, [0, 2]])), controls
+
+
+def _shapes(model: LumpedModel, q: NDArray[np.float64], tops: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The steady shapes, the batch halved around the configurations that do not converge."""
+    try:
+        return np.asarray(model._core.steady_shapes(q, tops, model.mass == "rods"))
+    except ConvergenceError:
+        if len(q) == 1:
+            return np.full((1, model.links + 1, 3), np.nan)
+        h = len(q) // 2
+        return np.concatenate([_shapes(model, q[:h], tops[:h]), _shapes(model, q[h:], tops[h:])])
+
+
+def sample_walk(model: LumpedModel, waypoints: ArrayLike, step: float = STEP) -> Walk:
+    """The straight segments in the cube between consecutive ``waypoints``, each bisected
+    until no node moves more than ``step`` (m) and the rotation speed changes by at most
+    :data:`OMEGA_STEP` between samples; a ValueError where a segment would need more than
+    :data:`MOST_SAMPLES`."""
+    ends = np.asarray(waypoints, dtype=np.float64)
+    if ends.ndim != 2 or ends.shape[1] != 3 or len(ends) < 2:
+        raise ValueError(f"waypoints must be at least two rows (Lbar, Tbar, c), not of shape {ends.shape}")
+    parts, corners = [ends[:1]], [0]
+    for a, b in zip(ends[:-1], ends[1:]):
+        f = _fractions(model, a, b, step)
+        parts.append(a + f[1:, None] * (b - a))
+        corners.append(corners[-1] + len(f) - 1)
+    q = np.vstack(parts)
+    shapes, controls = shapes_at(model, q)
+    return Walk(q, shapes, controls, corners)
+
+
+def _fractions(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64], step: float) -> NDArray[np.float64]:
+    """Fractions of the segment from ``a`` to ``b`` at which consecutive shapes differ by
+    at most ``step`` and the rotation speeds by :data:`OMEGA_STEP`."""
+    f = np.array([0.0, 1.0])
+    while True:
+        shapes, controls = shapes_at(model, a + f[:, None] * (b - a))
+        if np.isnan(shapes).any():
+            raise ValueError(f"the model's equilibrium does not converge at {a + f[np.isnan(shapes).any(axis=(1, 2))][0] * (b - a)} on the way from {a} to {b}")
+        moves = np.linalg.norm(np.diff(shapes, axis=0), axis=-1).max(axis=1)
+        speeds = np.abs(np.diff(np.log(controls[:, 1])))
+        if np.all(moves <= step) and np.all(speeds <= OMEGA_STEP):
+            return f
+        if len(f) > MOST_SAMPLES:
+            raise ValueError(f"the steady shape jumps {1e3 * moves.max():.1f} mm between {a + f[np.argmax(moves)] * (b - a)} and its neighbour on the way to {b}: "
+                             f"no {MOST_SAMPLES} samples bring the steps below {1e3 * step:g} mm")
+        split = np.flatnonzero((moves > step) | (speeds > OMEGA_STEP))
+        f = np.sort(np.concatenate([f, 0.5 * (f[split] + f[split + 1])]))
+
+
+def walk_times(walk: Walk, robot: Manipulator, speed: float = SPEED, acceleration: float = ACCELERATION) -> NDArray[np.float64]:
+    """The time (s) at each sample of ``walk``, from rest to rest: each step no faster
+    than the shape's ``speed`` and the robot's rates allow, speeding up and slowing down
+    within ``acceleration`` and the robot's accelerations (a forward and a backward pass
+    over the path, as time-optimal path parameterisation does)."""
+    d = np.maximum(walk.moves(), 1e-12)
+    dc = np.abs(np.diff(walk.controls, axis=0))
+    with np.errstate(divide="ignore"):
+        v_cap = np.minimum(speed, np.min(np.asarray(robot.rates) * d[:, None] / dc, axis=1))
+        a_cap = np.minimum(acceleration, np.min(np.asarray(robot.accelerations) * d[:, None] / dc, axis=1))
+    v = np.zeros(len(d) + 1)
+    v[1:-1] = np.minimum(v_cap[:-1], v_cap[1:])
+    for k in range(len(d)):
+        v[k + 1] = min(v[k + 1], np.sqrt(v[k] ** 2 + 2 * a_cap[k] * d[k]))
+    for k in range(len(d) - 1, -1, -1):
+        v[k] = min(v[k], np.sqrt(v[k + 1] ** 2 + 2 * a_cap[k] * d[k]))
+    ends = v[:-1] + v[1:]
+    # A step between two rests (a walk of one step) speeds up over its first half.
+    with np.errstate(divide="ignore"):
+        dt = np.where(ends > 0, 2 * d / ends, 2 * np.sqrt(d / a_cap))
+    return np.concatenate([[0.0], np.cumsum(dt)])
+
+
+def walk_trajectory(walk: Walk, chain: Chain, times: NDArray[np.float64], hold: float = 0.0, dt: float = 0.01) -> Trajectory:
+    """The robot's timed controls along ``walk`` at ``times``, every ``dt`` s, held
+    ``hold`` s at its end, with the planned configuration ``Lbar, Tbar, c`` as columns:
+    between samples the configuration moves along its straight segment, and the controls
+    are ``chain``'s own there (no interpolation of the controls, which would take the
+    top beyond the chain's reach near the straight chain)."""
+    t = np.union1d(np.arange(0.0, times[-1], dt), times)
+    q = np.column_stack([np.interp(t, times, walk.configurations[:, k]) for k in range(3)])
+    f = chain.forward(q[:, 0], q[:, 1], q[:, 2])
+    u = np.column_stack([f["r"], f["omega"], f["h"]])
+    if hold > 0:
+        t, q, u = np.append(t, t[-1] + hold), np.vstack([q, q[-1]]), np.vstack([u, u[-1]])
+    return Trajectory(t, u[:, 0], u[:, 1], u[:, 2], waypoint_times=times[walk.corners], Lbar=q[:, 0], Tbar=q[:, 1], c=q[:, 2])

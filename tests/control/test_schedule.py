@@ -1,0 +1,83 @@
+"""The gain schedule: loops along a path, the estimate carried between them, the checks
+between configurations, the record a plan file keeps, and runs tracking a walk."""
+
+import numpy as np
+import pytest
+
+import rotchain
+from rotchain.control.closed_loop import held
+from rotchain.control.schedule import GainSchedule, gain_schedule
+from rotchain.control.tracking import track
+from rotchain.planning.held_walk import sample_walk, walk_times, walk_trajectory
+
+MODEL = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
+#: Two configurations of the S, unstable alone, and one stable alone.
+S, S_NEXT, STABLE = (11.0, 1.0, 0.6), (11.0, 1.05, 0.6), (3.69, 1.13, 0.249)
+
+
+def test_the_estimate_carried_over_is_the_same_chain_state():
+    s = gain_schedule(MODEL, [S, S_NEXT], [0.0, 1.0])
+    from rotchain.control.feedback import Loop
+    from rotchain.control.kalman import kalman
+    from rotchain.control.lqr import design
+    from rotchain.control.plant import Plant
+    loops = [Loop(design(p), kalman(p)) for p in (Plant.at(MODEL, *S), Plant.at(MODEL, *S_NEXT))]
+    k0, k1 = (loop.estimator.Phi.shape[0] for loop in loops)
+    # A state in the first loop's slow span is the same full state in the second's.
+    r0 = np.random.default_rng(0).normal(size=k0)
+    x = loops[0].estimator.reduced.lift @ r0
+    r1 = s.transfers[0][:k1, :k0] @ r0
+    assert np.linalg.norm(loops[1].estimator.reduced.lift @ r1 - x) < 0.05 * np.linalg.norm(x)
+
+
+def test_loops_hold_each_configuration_and_the_plant_between():
+    s = gain_schedule(MODEL, [S, S_NEXT], [0.0, 2.0])
+    assert s.held and np.all(s.growth < 1e-4) and s.between[0] * 1.0 < 0.01
+    assert s.starts.tolist() == [0.0, 1.0] and s.reference.shape == (2, 5, 3)
+
+
+def test_a_loop_where_the_chain_holds_itself_and_the_loop_would_not_only_watches():
+    s = gain_schedule(MODEL, [STABLE, S], [0.0, 1.0])
+    A, B, C, D = s.systems[0]
+    assert rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods").lambda_max(*STABLE) < 0
+    assert not np.any(C) and not np.any(D) and np.any(s.systems[1][2])
+
+
+def test_the_record_reads_back_and_refuses_what_does_not_fit():
+    s = gain_schedule(MODEL, [S, S_NEXT], [0.0, 1.0])
+    record = s.to_record()
+    back = GainSchedule.from_record(record, MODEL.to_metadata())
+    assert all(np.array_equal(a, b) for x, y in zip(s.systems, back.systems) for a, b in zip(x, y))
+    other = rotchain.LumpedModel(rotchain.Chain(length=0.6), links=10).to_metadata()
+    with pytest.raises(ValueError, match="designed for the chain"):
+        GainSchedule.from_record(record, other)
+    with pytest.raises(ValueError, match="incomplete or truncated"):
+        GainSchedule.from_record({k: v for k, v in record.items() if k != "transfers"})
+    fewer = {**record, "markers": {"arc_length": [0.5, 1.0], "noise": 2e-4}}
+    with pytest.raises(ValueError, match="does not fit its 2 markers"):
+        GainSchedule.from_record(fewer)
+    with pytest.raises(ValueError, match="version"):
+        GainSchedule.from_record({**record, "version": 99})
+
+
+def test_a_walk_through_the_s_is_tracked_to_its_end():
+    walk = sample_walk(MODEL, [S, S_NEXT])
+    times = walk_times(walk, rotchain.Manipulator())
+    s = gain_schedule(MODEL, walk.configurations, times)
+    run = track(s, walk_trajectory(walk, MODEL.chain, times, hold=3.0))
+    assert run.lost is None and held(run)
+    # Alone, the S is lost.
+    assert MODEL.lambda_max(*S) > 0
+
+
+def test_bad_tracking_input_is_refused_by_name():
+    walk = sample_walk(MODEL, [S, S_NEXT])
+    times = walk_times(walk, rotchain.Manipulator())
+    s = gain_schedule(MODEL, walk.configurations, times)
+    tr = walk_trajectory(walk, MODEL.chain, times)
+    with pytest.raises(ValueError, match="hold"):
+        track(s, tr, hold=-1.0)
+    with pytest.raises(ValueError, match="link_model"):
+        track(s, tr, link_model="strings")
+    with pytest.raises(ValueError, match="times"):
+        gain_schedule(MODEL, [S, S_NEXT], [0.0, 0.0])
