@@ -164,6 +164,7 @@ def test_simulate_rebuilds_the_model_a_plan_was_made_with(chain, tmp_path):
     import rotchain
     from rotchain.cli import parser
     from rotchain.cli.simulate import experiment
+    from rotchain.planning.plans import FORMAT_VERSION
 
     made = rotchain.LumpedModel(chain, links=20, mass="rods", eigensolver="dense")
     atlas = rotchain.sweep(made, [10.75, 11.0], [0.05, 0.4], [0.01, 0.157], progress=False)
@@ -171,7 +172,7 @@ def test_simulate_rebuilds_the_model_a_plan_was_made_with(chain, tmp_path):
     assert p.found
     path = tmp_path / "plan.json"
     p.save(path)
-    assert json.loads(path.read_text())["format_version"] == 4
+    assert json.loads(path.read_text())["format_version"] == FORMAT_VERSION == 5
     model, start, _, _, _ = experiment(parser().parse_args(["simulate", str(path)]))
     assert repr(model) == repr(made) and model.mass == "rods" and model.eigensolver == "dense"
     assert tuple(start) == (10.75, 0.05, 0.157)
@@ -345,3 +346,23 @@ def test_control_over_an_atlas(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "stable: 50.0% of the grid, held by the closed loop: 100.0%" in printed and (tmp_path / "figs" / "held_region.png").is_file()
     assert "0 configurations without one" in printed and rotchain.Atlas.load(out).held.all()
+
+
+def test_plan_with_feedback_walks_through_the_s_and_simulate_runs_it_with_its_loops(tmp_path, capsys):
+    """``rotchain plan --feedback`` over a closed-loop atlas into the S, unstable alone, and
+    ``rotchain simulate`` on the plan with its gain schedule's loops closed."""
+    import rotchain
+    from rotchain.control.held_atlas import held_atlas
+
+    model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
+    atlas = held_atlas(rotchain.sweep(model, np.linspace(10.0, 11.0, 3), np.linspace(0.8, 1.0, 3), [0.55, 0.6], progress=False), progress=False)
+    atlas.save(tmp_path / "cl.h5")
+    plan = tmp_path / "s.json"
+    assert main(["plan", "--atlas", str(tmp_path / "cl.h5"), "--feedback", "--start", "10,0.8,0.55", "--goal", "11,1.0,0.6", "--hold", "2", "-o", str(plan), "--figures", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "a loop at each (200 Hz, 10 ms, 5 markers)" in text and (tmp_path / "plan_path.png").exists()
+    assert main(["simulate", str(plan), "--links", "20", "--runs", "2", "--uncertainty", "1", "-o", str(tmp_path / "run.npz")]) == 0
+    text = capsys.readouterr().out
+    assert "ends in the goal mode, held" in text and "of 2 runs over the uncertainty end in the goal mode, held" in text
+    assert main(["plan", "--atlas", str(tmp_path / "cl.h5"), "--feedback", "--goal", "lobes=1", "--goal", "lobes=2", "-o", str(plan)]) == 2
+    assert "one goal" in capsys.readouterr().err

@@ -88,6 +88,8 @@ def run(args: argparse.Namespace) -> int:
         return _held(args)
 
     model, start, traj, p, holds = experiment(args)
+    if p is not None and p.feedback is not None:
+        return _tracked(args, p)
     friction = JointFriction(damping=args.joint_damping, coulomb=args.joint_friction)
     # Connect first: a scheduler that does not answer leaves nothing written.
     dask = client(args.scheduler) if args.scheduler else None
@@ -110,6 +112,36 @@ def run(args: argparse.Namespace) -> int:
         if dask is not None:
             dask.close()
     return 0
+
+
+def _tracked(args: argparse.Namespace, p: Plan) -> int:
+    """A plan made with feedback, run with its gain schedule's loops closed: once on the
+    plan's chain at ``--links`` (40 by default), and with ``--runs`` over ``--uncertainty``;
+    1 where the run does not end in the goal's mode, held."""
+    from ..control.tracking import settled, track, track_ensemble
+    from ..lumped.friction import JointFriction
+
+    if args.engine != "rotchain" or args.link_model != "rods" or args.robustness or args.mjcf:
+        raise ValueError("a plan made with feedback runs in rotchain's rods simulator, without --robustness or --mjcf")
+    from ..simulation.uncertainty import Uncertainty
+
+    assert p.trajectory is not None  # experiment() refuses a plan without one
+    schedule, goal = p.gain_schedule(), p.waypoints[p.goals[-1]]
+    # The goal is held from the walk's last waypoint to the trajectory's end.
+    hold = float(p.trajectory["t"][-1] - p.trajectory["waypoint_times"][-1])
+    friction = JointFriction(damping=args.joint_damping, coulomb=args.joint_friction)
+    run = track(schedule, p.trajectory, links=args.links or 40, output_dt=args.output_dt, friction=friction)
+    run.save(args.output)
+    ok = settled(run, schedule.model.chain, goal, hold)
+    deviation, push = run.correction()
+    print(f"with its loops closed ({len(schedule.systems)} loops), {args.links or 40} links: {'ends in the goal mode, held' if ok else 'does not end in the goal mode, held'}; "
+          f"{'lost at t = ' + format(run.lost, '.2f') + ' s; ' if run.lost is not None else ''}correction at most {1e3 * deviation:.3f} mm and {push:.3f} m/s^2\nwritten: {args.output}")
+    if args.runs > 1:
+        drawn = uncertainty(args.uncertainty)
+        runs = track_ensemble(schedule, p.trajectory, args.runs, drawn or Uncertainty.none(), friction=friction, output_dt=args.output_dt)
+        good = sum(r is not None and settled(r, schedule.model.chain, goal, hold) for r in runs)
+        print(f"{good} of {args.runs} runs over {'the nominal model' if drawn is None else 'the uncertainty'} end in the goal mode, held")
+    return 0 if ok else 1
 
 
 def _report(args: argparse.Namespace, model: LumpedModel, sim: Simulation, holds: list[Hold], out: pathlib.Path) -> None:

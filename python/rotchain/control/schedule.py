@@ -74,8 +74,13 @@ class GainSchedule:
     def held(self) -> bool:
         """Whether every loop holds, over its dwell, its own plant and the plant halfway to
         the next (:data:`BETWEEN`), and the last its own for good (:data:`RESOLVED`)."""
+        return not self.failing().any() and bool(self.growth[-1] <= RESOLVED)
+
+    def failing(self) -> NDArray[np.bool_]:
+        """For each loop but the last, whether it lets its own plant or the plant halfway
+        to the next grow the chain's deviation by more than :data:`BETWEEN` over its dwell."""
         dwell = np.diff(self.starts)
-        return bool(np.all(np.maximum(self.growth[:-1], self.between[:-1]) * dwell <= BETWEEN) and self.growth[-1] <= RESOLVED)
+        return np.asarray(np.maximum(self.growth[:-1], self.between[:-1]) * dwell > BETWEEN)
 
     def to_record(self) -> dict[str, Any]:
         """The schedule as plain lists, for a plan's JSON file (``docs/planning.md``)."""
@@ -133,11 +138,12 @@ def check_schedule(s: GainSchedule) -> None:
 
 
 def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLike, sampling: Sampling = Sampling(), markers: Markers = Markers.even(),
-                  weights: Weights = Weights(), disturbance: float = DISTURBANCE) -> GainSchedule:
+                  weights: Weights = Weights(), disturbance: float = DISTURBANCE, designed: dict[tuple[float, ...], Designed] | None = None) -> GainSchedule:
     """The loops of ``model`` at ``configurations`` (rows ``(Lbar, Tbar, c)``), which a
     path reaches at ``times`` (s, ascending from 0), loop ``k`` taking over halfway
     between the times of configurations ``k - 1`` and ``k``, checked at and between their
-    configurations.
+    configurations; ``designed`` keeps the loops designed, by configuration, for the next
+    call on the same model and design.
 
     >>> import rotchain
     >>> model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
@@ -149,28 +155,49 @@ def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLik
     t = np.asarray(times, dtype=np.float64)
     if q.shape[1] != 3 or len(t) != len(q) or t[0] != 0 or np.any(np.diff(t) <= 0):
         raise ValueError(f"times = {t.tolist()} must be ascending times from 0 s, one per configuration ({len(q)})")
-    plants = [Plant.at(model, *row) for row in q]
-    loops = [Loop(design(p, weights, sampling), kalman(p, markers, sampling, disturbance)) for p in plants]
+    cache = {} if designed is None else designed
+    at = [_designed(model, row, sampling, markers, weights, disturbance, cache) for row in q]
     middle = 0.5 * (q[:-1] + q[1:])
-    halfway = [Plant.at(model, *row) for row in middle]
-    growth = np.array([loop.growth() for loop in loops])
-    between = np.array([loop.growth(plant=p) for loop, p in zip(loops, halfway)] + [np.nan])
-    # Where the chain holds itself and the loop would not, the loop only watches.
-    alone = np.array([model.lambda_max(*row) for row in q])
-    watching = (alone <= STABILITY_TOLERANCE) & (growth > STABILITY_TOLERANCE)
-    growth[watching] = alone[watching]
-    for k in np.flatnonzero(watching[:-1]):
-        between[k] = model.lambda_max(*middle[k])
-    systems = [system(loop, acting=not w) for loop, w in zip(loops, watching)]
-    transfers = [_transfer(a, b, s[0].shape[0] - a.estimator.Phi.shape[0]) for a, b, s in zip(loops[:-1], loops[1:], systems)]
+    between = np.array([d.between(model, row) for d, row in zip(at[:-1], middle)] + [np.nan])
+    systems = [system(d.loop, acting=not d.watching) for d in at]
+    transfers = [_transfer(a.loop, b.loop, s[0].shape[0] - a.loop.estimator.Phi.shape[0]) for a, b, s in zip(at[:-1], at[1:], systems)]
     # The robot holds the top at the chain's controls, a discretisation error from the
     # lumped equilibrium's own top: the markers' reference is the shape with the top there.
     f = model.chain.forward(q[:, 0], q[:, 1], q[:, 2])
     shapes = model._core.steady_shapes(np.ascontiguousarray(q), np.ascontiguousarray(np.column_stack([f["r"], f["h"]])), model.mass == "rods")
     reference = np.stack([on_links(markers.positions, x) for x in shapes])
     starts = np.concatenate([[0.0], 0.5 * (t[:-1] + t[1:])])
-    return GainSchedule(model, q, starts, systems, transfers, t, reference, sampling, markers,
-                        growth, between)
+    return GainSchedule(model, q, starts, systems, transfers, t, reference, sampling, markers, np.array([d.growth for d in at]), between)
+
+
+@dataclass(frozen=True)
+class Designed:
+    """The loop at a configuration, its growth rate there (1/s), and whether it only
+    watches: where the chain holds itself and the loop would not, its estimator runs and
+    it commands nothing, and its growth rates are the open loop's."""
+
+    loop: Loop
+    growth: float
+    watching: bool
+
+    def between(self, model: LumpedModel, configuration: NDArray[np.float64]) -> float:
+        """The growth rate (1/s) with this loop on the plant at ``configuration``."""
+        if self.watching:
+            return model.lambda_max(*configuration)
+        return self.loop.growth(plant=Plant.at(model, *configuration))
+
+
+def _designed(model: LumpedModel, q: NDArray[np.float64], sampling: Sampling, markers: Markers, weights: Weights, disturbance: float,
+              cache: dict[tuple[float, ...], Designed]) -> Designed:
+    """The loop at ``q``, from ``cache`` or designed there and kept in it."""
+    key = tuple(float(x) for x in q)
+    if key not in cache:
+        plant = Plant.at(model, *q)
+        loop = Loop(design(plant, weights, sampling), kalman(plant, markers, sampling, disturbance))
+        growth, alone = loop.growth(), model.lambda_max(*q)
+        watching = alone <= STABILITY_TOLERANCE and growth > STABILITY_TOLERANCE
+        cache[key] = Designed(loop, alone if watching else growth, watching)
+    return cache[key]
 
 
 def _transfer(a: Loop, b: Loop, width: int) -> NDArray[np.float64]:

@@ -12,8 +12,8 @@ ended there.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -23,15 +23,14 @@ from .._core import ConvergenceError
 from .._checks import choice, count, positive, thread_count
 from ..kinematics.chain import Chain
 from ..lumped.friction import JointFriction, core_values
-from ..lumped.model import LumpedModel
+from ..robot.end_effector import trajectory_columns
 from ..robot.trajectory import Trajectory
 from ..simulation.simulator import LINK_MODELS
 from ..simulation.start_state import start_state
-from ..robot.end_effector import trajectory_columns
 from ..simulation.planar_modes import goal_frames, planar_modes
 from ..simulation.uncertainty import ModelDraw, Uncertainty
 from ..simulation.verdicts import MODE_SHARE, NEAR
-from .closed_loop import ACCELERATION, LOST, HeldRun
+from .closed_loop import ACCELERATION, LOST, HeldRun, held
 from .kalman import TOP_NOISE
 from .schedule import GainSchedule, schedule_systems
 
@@ -95,14 +94,17 @@ def track_ensemble(schedule: GainSchedule, trajectory: Trajectory, runs: int = 2
 
 
 def settled(run: HeldRun, chain: Chain, goal: Sequence[float], hold: float) -> bool:
-    """Whether ``run`` ended in the configuration ``goal``'s mode near its shape, as an
-    open-loop ensemble's runs are judged (:mod:`rotchain.simulation.verdicts`): not lost,
-    and over its last ``hold`` s at least ``MODE_SHARE`` of its frames in the goal's mode
-    at a median distance of at most ``NEAR`` goal radii from the goal's shape."""
+    """Whether ``run`` ended in the configuration ``goal``'s mode, held: not lost, over
+    its last ``hold`` s at least ``MODE_SHARE`` of its frames in the goal's mode
+    (:func:`~rotchain.simulation.planar_modes.goal_frames`, as open-loop ensembles count
+    it), and within :data:`~rotchain.control.closed_loop.WITHIN` of its own chain's steady
+    shape at the goal's controls over its last second
+    (:func:`~rotchain.control.closed_loop.held`). The distance is to its own chain's shape,
+    not the nominal goal's: a drawn chain's steady shape at the same controls lies several
+    millimetres from the nominal one (4 to 9 mm measured at a second-mode goal 20 mm wide)."""
     if run.lost is not None:
         return False
     last = run.t >= run.t[-1] - float(hold) - 1e-9
     L, T, c = (float(x) for x in goal)
-    q = chain.configuration(L, T, c)
-    inside, distance = goal_frames(chain, planar_modes(run.positions[last]), q, NEAR)
-    return bool(inside.mean() >= MODE_SHARE and np.median(distance) <= NEAR * float(np.abs(q.rho).max()))
+    inside, _ = goal_frames(chain, planar_modes(run.positions[last]), chain.configuration(L, T, c), NEAR)
+    return bool(inside.mean() >= MODE_SHARE) and held(run)

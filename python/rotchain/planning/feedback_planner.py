@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from .._checks import count, positive
 from ..control.held_atlas import loop_settings
-from ..control.schedule import RESOLVED, GainSchedule, gain_schedule
+from ..control.schedule import RESOLVED, Designed, GainSchedule, gain_schedule
 from ..lumped.model import LumpedModel
 from ..robot.manipulator import Manipulator
 from .held_search import HeldGraph, check_legs, held_graph
@@ -35,6 +35,13 @@ if TYPE_CHECKING:
 
 #: What a feedback plan calls its legs, walks through what the loop holds.
 WALK = "held walk"
+#: The links of the lumped model whose shapes and loops a walk takes, unless a call says
+#: otherwise: at the closed-loop atlas's 10, the equilibria jump between neighbouring
+#: configurations beyond Lbar of about 25, and no walk reaches the third mode (none in 500
+#: rounds of the search, measured); at 20 one does.
+LINKS = 20
+#: How many times the walk is refined where its schedule fails between two loops.
+REFINEMENTS = 6
 #: The least largest radius (m) of a mode's goal: the loops, designed on few links, hold a
 #: chain of more links a millimetre or two off its own steady shape, which must be small
 #: beside the shape (the third mode's nearest goal from rest is 7.5 mm wide).
@@ -46,14 +53,14 @@ SLACK = 1e-3
 
 
 def plan_with_feedback(atlas: Atlas, start: Target, goal: Target, robot: Manipulator, hold: float = 5.0, step: float = STEP, speed: float = SPEED,
-                       acceleration: float = ACCELERATION, max_rounds: int = 500, threads: int | None = None) -> Plan:
+                       acceleration: float = ACCELERATION, links: int = LINKS, max_rounds: int = 500, threads: int | None = None) -> Plan:
     """Plans a walk over the closed-loop ``atlas`` from ``start`` (``"rest"`` or ``(Lbar,
     Tbar, c)``, stable alone), through configurations the loop holds and whose top has
     :data:`SLACK` to spare, into ``goal`` (a :class:`~rotchain.Mode`, ending at a
     configuration held with its six neighbours where there is one, or ``(Lbar, Tbar, c)``), held ``hold`` s
     there, its steady shape moving at most ``speed`` (m/s) and ``acceleration`` (m/s^2),
-    a loop every ``step`` (m) of its largest node move, checked lazily for at most
-    ``max_rounds`` rounds on ``threads`` threads.
+    a loop every ``step`` (m) of its largest node move, the walk's shapes and loops those
+    of the atlas's model at ``links`` links (:data:`LINKS`), checked lazily for at most ``max_rounds`` rounds on ``threads`` threads.
 
     >>> import rotchain
     >>> from rotchain.control.held_atlas import held_atlas
@@ -69,7 +76,7 @@ def plan_with_feedback(atlas: Atlas, start: Target, goal: Target, robot: Manipul
     if not (np.isfinite(hold) and hold >= 0):
         raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
     began = time.perf_counter()
-    model = LumpedModel.from_metadata(atlas.metadata).with_links(int(atlas.metadata["closed_loop"]["links"]))
+    model = LumpedModel.from_metadata(atlas.metadata).with_links(count("links", links, 2))
     feasible = atlas.feasible(robot) & (model.chain.length - np.hypot(atlas.data["r"], atlas.data["h"]) >= SLACK)
     held = (atlas.held | atlas.stable) & feasible
     starts = resolve(atlas, model.chain, start, atlas.stable & feasible, "start")
@@ -147,9 +154,16 @@ def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, corners: ND
     if len(corners) < 2:
         corners = np.vstack([corners, corners])
     walk = sample_walk(model, corners, step)
-    times = walk_times(walk, robot, speed, acceleration)
     sampling, markers, weights, disturbance = loop_settings(atlas.metadata["closed_loop"])
-    schedule = gain_schedule(model, walk.configurations, times, sampling, markers, weights, disturbance)
+    designed: dict[tuple[float, ...], Designed] = {}
+    # Where a loop does not hold the plant halfway to the next, the walk takes a sample there.
+    for _ in range(REFINEMENTS):
+        times = walk_times(walk, robot, speed, acceleration)
+        schedule = gain_schedule(model, walk.configurations, times, sampling, markers, weights, disturbance, designed)
+        failing = schedule.failing()
+        if not failing.any():
+            break
+        walk = walk.refined(model, np.flatnonzero(failing))
     lam = np.array([model.lambda_max(*q) for q in walk.configurations])
     trajectory = walk_trajectory(walk, model.chain, times, hold)
     trajectory = trajectory.with_columns(lambda_max=np.interp(trajectory["t"], times, lam))

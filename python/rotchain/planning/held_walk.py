@@ -53,6 +53,19 @@ class Walk:
         """Each step's largest node move (m)."""
         return np.linalg.norm(np.diff(self.shapes, axis=0), axis=-1).max(axis=1)
 
+    def refined(self, model: LumpedModel, steps: NDArray[np.int64]) -> Walk:
+        """The walk with a sample at the middle of each of ``steps`` (their indices), in the
+        cube on its straight segment; a ValueError where one has no steady shape."""
+        middle = 0.5 * (self.configurations[steps] + self.configurations[steps + 1])
+        shapes, controls = shapes_at(model, middle)
+        if np.isnan(shapes).any() or np.isnan(controls).any():
+            raise ValueError(f"no steady shape between samples {steps.tolist()} of the walk: the model's equilibrium does not converge there")
+        position = np.concatenate([np.arange(len(self.configurations)), steps + 0.5])
+        order = np.argsort(position, kind="stable")
+        corners = [int(np.searchsorted(position[order], k)) for k in self.corners]
+        return Walk(np.vstack([self.configurations, middle])[order], np.concatenate([self.shapes, shapes])[order],
+                    np.vstack([self.controls, controls])[order], corners)
+
 
 def shapes_at(model: LumpedModel, configurations: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The model's steady shapes at ``configurations`` (NaN where its equilibrium does
@@ -94,21 +107,38 @@ def sample_walk(model: LumpedModel, waypoints: ArrayLike, step: float = STEP) ->
 
 def _fractions(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64], step: float) -> NDArray[np.float64]:
     """Fractions of the segment from ``a`` to ``b`` at which consecutive shapes differ by
-    at most ``step`` and the rotation speeds by :data:`OMEGA_STEP`."""
+    at most ``step`` and the rotation speeds by :data:`OMEGA_STEP`; each round computes the
+    shapes at the new midpoints only. A step still too long once its interval is
+    narrower than ``1 / MOST_SAMPLES`` is a jump, not a fast change."""
     f = np.array([0.0, 1.0])
+    shapes, controls = _checked_shapes(model, a, b, f)
     while True:
-        shapes, controls = shapes_at(model, a + f[:, None] * (b - a))
-        if np.isnan(shapes).any():
-            raise ValueError(f"the model's equilibrium does not converge at {a + f[np.isnan(shapes).any(axis=(1, 2))][0] * (b - a)} on the way from {a} to {b}")
         moves = np.linalg.norm(np.diff(shapes, axis=0), axis=-1).max(axis=1)
         speeds = np.abs(np.diff(np.log(controls[:, 1])))
-        if np.all(moves <= step) and np.all(speeds <= OMEGA_STEP):
+        long = (moves > step) | (speeds > OMEGA_STEP)
+        if not long.any():
             return f
-        if len(f) > MOST_SAMPLES:
-            raise ValueError(f"the steady shape jumps {1e3 * moves.max():.1f} mm between {a + f[np.argmax(moves)] * (b - a)} and its neighbour on the way to {b}: "
-                             f"no {MOST_SAMPLES} samples bring the steps below {1e3 * step:g} mm")
-        split = np.flatnonzero((moves > step) | (speeds > OMEGA_STEP))
-        f = np.sort(np.concatenate([f, 0.5 * (f[split] + f[split + 1])]))
+        narrow = long & (np.diff(f) < 1.0 / MOST_SAMPLES)
+        if narrow.any() or len(f) > MOST_SAMPLES:
+            k = int(np.flatnonzero(narrow)[0]) if narrow.any() else int(np.argmax(moves))
+            raise ValueError(f"the steady shape jumps {1e3 * moves[k]:.1f} mm (rotation speed {speeds[k]:.1%}) between {a + f[k] * (b - a)} and its neighbour "
+                             f"on the way to {b}: no {MOST_SAMPLES} samples bring the steps below {1e3 * step:g} mm and {OMEGA_STEP:.0%}")
+        split = np.flatnonzero(long)
+        middle = 0.5 * (f[split] + f[split + 1])
+        new_shapes, new_controls = _checked_shapes(model, a, b, middle)
+        order = np.argsort(np.concatenate([f, middle]), kind="stable")
+        f = np.concatenate([f, middle])[order]
+        shapes, controls = np.concatenate([shapes, new_shapes])[order], np.concatenate([controls, new_controls])[order]
+
+
+def _checked_shapes(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64], f: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The shapes and controls at fractions ``f`` of the segment; a ValueError where one is
+    missing."""
+    shapes, controls = shapes_at(model, a + f[:, None] * (b - a))
+    missing = np.isnan(shapes).any(axis=(1, 2)) | np.isnan(controls).any(axis=1)
+    if missing.any():
+        raise ValueError(f"no steady shape or controls at {a + f[missing][0] * (b - a)} on the way from {a} to {b}: the model's equilibrium or the shooting does not converge")
+    return shapes, controls
 
 
 def walk_times(walk: Walk, robot: Manipulator, speed: float = SPEED, acceleration: float = ACCELERATION) -> NDArray[np.float64]:

@@ -49,12 +49,14 @@ def fold_regions(atlas: Atlas, path: str, c: Sequence[float] | None = None) -> s
 
 def plan_path(atlas: Atlas, plan: Plan, robot: Manipulator, path: str, max_points: int = 30000) -> str:
     """The plan's path through the stable feasible configurations of the cube (the paper's
-    Fig. 7a), waypoints lettered A, B, ..."""
+    Fig. 7a), or for a plan made with feedback through those the loop or the chain holds,
+    waypoints lettered A, B, ..."""
     import numpy as np
 
     plt = pyplot()
     L, T, C = np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")
-    usable = (atlas.stable & atlas.feasible(robot)).ravel()
+    watched = plan.feedback is not None
+    usable = ((atlas.held | atlas.stable if watched else atlas.stable) & atlas.feasible(robot)).ravel()
     idx = np.flatnonzero(usable)
     if idx.size > max_points:
         idx = idx[:: int(np.ceil(idx.size / max_points))]
@@ -73,7 +75,7 @@ def plan_path(atlas: Atlas, plan: Plan, robot: Manipulator, path: str, max_point
     ax.set_xlabel(r"$\bar L$")
     ax.set_ylabel(r"$\bar T$")
     ax.set_zlabel(r"$c$")
-    ax.set_title("Plan through the stable, feasible configurations")
+    ax.set_title("Plan through the held, feasible configurations" if watched else "Plan through the stable, feasible configurations")
     ax.legend(loc="upper left", markerscale=5, fontsize=8)
     return save(fig, path)
 
