@@ -168,7 +168,7 @@ def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, corners: ND
     trajectory = walk_trajectory(walk, model.chain, times, hold)
     trajectory = trajectory.with_columns(lambda_max=np.interp(trajectory["t"], times, lam))
     legs = [float(lam[a:b + 1].max()) for a, b in zip(walk.corners[:-1], walk.corners[1:])]
-    record = {**schedule.to_record(), "legs": [WALK] * len(legs), "held": schedule.held, "seconds": searched, "samples": len(walk.configurations)}
+    record = {**schedule.to_record(), "legs": [WALK] * len(legs), "held": schedule.held, "search_seconds": searched, "samples": len(walk.configurations)}
     plan = Plan([(float(L), float(T), float(c)) for L, T, c in corners], [len(corners) - 1], legs, trajectory, None, None, model.to_metadata(), feedback=record)
     if not schedule.held:
         return Plan.failed(f"the gain schedule along the walk does not hold the chain: {_worst(schedule, walk)}", model.to_metadata())
