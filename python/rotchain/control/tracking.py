@@ -41,7 +41,10 @@ def track(schedule: GainSchedule, trajectory: Trajectory, *, hold: float = 0.0, 
     ``schedule`` closed: on its model at ``links`` links (by default its own), or on
     ``draw``'s model (drawn from an uncertainty, its friction added to ``friction``); the
     run's ``steady`` is the simulated chain's steady shape at the last configuration, its
-    ``omega`` the rotation speed there."""
+    ``omega`` the rotation speed there, at which :meth:`HeldRun.correction
+    <rotchain.control.closed_loop.HeldRun.correction>` reckons the correction's inertial
+    acceleration over the whole run (for a walk that speeds up, as the plans into the
+    higher modes do, more than the robot meets earlier on)."""
     choice("link_model", link_model, LINK_MODELS)
     output_dt, hold = positive("output_dt", output_dt), float(hold)
     if not (np.isfinite(hold) and hold >= 0):
