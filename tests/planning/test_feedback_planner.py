@@ -66,3 +66,12 @@ def test_planning_with_feedback_needs_a_closed_loop_atlas_and_a_held_goal(atlas)
         plan_with_feedback(atlas, (10.0, 0.8, 0.55), (11.0, 1.0, 0.6), rotchain.Manipulator(), speed=0.0)
     with pytest.raises(ValueError, match="outside the atlas"):
         plan_with_feedback(atlas, (10.0, 0.8, 0.55), (30.0, 1.0, 0.6), rotchain.Manipulator())
+
+
+def test_a_refined_walk_takes_a_sample_halfway_and_keeps_its_corners():
+    walk = sample_walk(MODEL, [(10.0, 0.8, 0.55), (11.0, 1.0, 0.6), (11.0, 1.0, 0.55)])
+    finer = walk.refined(MODEL, np.array([0, len(walk.configurations) - 2]))
+    assert len(finer.configurations) == len(walk.configurations) + 2
+    assert np.allclose(finer.configurations[1], 0.5 * (walk.configurations[0] + walk.configurations[1]))
+    assert [tuple(finer.configurations[k]) for k in finer.corners] == [tuple(walk.configurations[k]) for k in walk.corners]
+    assert finer.moves().max() <= walk.moves().max()
