@@ -75,3 +75,14 @@ def test_a_refined_walk_takes_a_sample_halfway_and_keeps_its_corners():
     assert np.allclose(finer.configurations[1], 0.5 * (walk.configurations[0] + walk.configurations[1]))
     assert [tuple(finer.configurations[k]) for k in finer.corners] == [tuple(walk.configurations[k]) for k in walk.corners]
     assert finer.moves().max() <= walk.moves().max()
+
+
+def test_a_schedule_still_failing_after_its_refinements_is_no_plan(atlas, monkeypatch):
+    import rotchain.control.schedule as schedule
+    import rotchain.planning.feedback_planner as planner
+
+    # A bound no loop meets: every refinement fails, and the last refined walk is judged.
+    monkeypatch.setattr(schedule, "BETWEEN", -1.0)
+    monkeypatch.setattr(planner, "REFINEMENTS", 1)
+    p = plan_with_feedback(atlas, (10.0, 0.8, 0.55), (11.0, 1.0, 0.6), rotchain.Manipulator(), hold=1.0)
+    assert not p.found and "does not hold the chain" in p.reason

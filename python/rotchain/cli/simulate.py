@@ -120,11 +120,10 @@ def _tracked(args: argparse.Namespace, p: Plan) -> int:
     1 where the run does not end in the goal's mode, held."""
     from ..control.tracking import settled, track, track_ensemble
     from ..lumped.friction import JointFriction
+    from ..simulation.uncertainty import Uncertainty
 
     if args.engine != "rotchain" or args.link_model != "rods" or args.robustness or args.mjcf:
         raise ValueError("a plan made with feedback runs in rotchain's rods simulator, without --robustness or --mjcf")
-    from ..simulation.uncertainty import Uncertainty
-
     assert p.trajectory is not None  # experiment() refuses a plan without one
     schedule, goal = p.gain_schedule(), p.waypoints[p.goals[-1]]
     # The goal is held from the walk's last waypoint to the trajectory's end.

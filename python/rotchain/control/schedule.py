@@ -120,11 +120,11 @@ def _from_record(record: Mapping[str, Any], plan_model: Mapping[str, Any] | None
     schedule = GainSchedule(model, configurations, starts, systems, [np.asarray(t, dtype=np.float64) for t in record["transfers"]],
                             np.asarray(record["reference_t"], dtype=np.float64), reference, sampling, markers,
                             np.asarray(record["growth"], dtype=np.float64), np.array([np.nan if x is None else x for x in record["between"]], dtype=np.float64))
-    check_schedule(schedule)
+    _check_schedule(schedule)
     return schedule
 
 
-def check_schedule(s: GainSchedule) -> None:
+def _check_schedule(s: GainSchedule) -> None:
     """Refuses a schedule whose parts do not fit one another, naming the part."""
     n, markers = len(s.systems), len(s.markers.positions)
     if n == 0 or s.configurations.shape != (n, 3) or s.starts.shape != (n,) or len(s.transfers) != n - 1:
@@ -163,8 +163,9 @@ def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLik
     transfers = [_transfer(a.loop, b.loop, s[0].shape[0] - a.loop.estimator.Phi.shape[0]) for a, b, s in zip(at[:-1], at[1:], systems)]
     # The robot holds the top at the chain's controls, a discretisation error from the
     # lumped equilibrium's own top: the markers' reference is the shape with the top there.
-    f = model.chain.forward(q[:, 0], q[:, 1], q[:, 2])
-    shapes = model._core.steady_shapes(np.ascontiguousarray(q), np.ascontiguousarray(np.column_stack([f["r"], f["h"]])), model.mass == "rods")
+    shapes, _ = model.shapes_at_controls(q)
+    if np.isnan(shapes).any():
+        raise ValueError(f"no steady shape at {q[np.isnan(shapes).any(axis=(1, 2))][0]}: the model's equilibrium does not converge there")
     reference = np.stack([on_links(markers.positions, x) for x in shapes])
     starts = np.concatenate([[0.0], 0.5 * (t[:-1] + t[1:])])
     return GainSchedule(model, q, starts, systems, transfers, t, reference, sampling, markers, np.array([d.growth for d in at]), between)

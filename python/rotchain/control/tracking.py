@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._core import ConvergenceError
-from .._checks import choice, count, positive, thread_count
+from .._checks import choice, count, non_negative, positive, thread_count
 from ..kinematics.chain import Chain
 from ..lumped.friction import JointFriction, core_values
 from ..robot.end_effector import trajectory_columns
@@ -46,9 +46,7 @@ def track(schedule: GainSchedule, trajectory: Trajectory, *, hold: float = 0.0, 
     acceleration over the whole run (for a walk that speeds up, as the plans into the
     higher modes do, more than the robot meets earlier on)."""
     choice("link_model", link_model, LINK_MODELS)
-    output_dt, hold = positive("output_dt", output_dt), float(hold)
-    if not (np.isfinite(hold) and hold >= 0):
-        raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+    output_dt, hold = positive("output_dt", output_dt), non_negative("hold", hold)
     if draw is not None and links is not None:
         raise ValueError("give links (the schedule's chain at another link count) or draw (a model drawn from an uncertainty), not both")
     simulated = draw.model if draw is not None else schedule.model.with_links(count("links", links, 2)) if links is not None else schedule.model

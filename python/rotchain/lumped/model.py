@@ -289,6 +289,32 @@ class LumpedModel:
             r, h = top[0], top[2]
         return self._core.steady_shapes(np.array([[Lbar, Tbar, c]], dtype=float), np.array([[r, h]], dtype=float))[0]
 
+    def shapes_at_controls(self, configurations: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The steady shapes at ``configurations`` (rows ``(Lbar, Tbar, c)``) with the top
+        where a robot holding the chain's controls puts it, as :meth:`steady_shape` with
+        ``r`` and ``h`` (a rod chain's for a model of rod masses), ``(n, N+1, 3)``, NaN
+        where the equilibrium does not converge; and those signed controls ``(r, omega,
+        h)``, ``(n, 3)``.
+
+        >>> shapes, controls = LumpedModel(Chain(), links=10).shapes_at_controls([(3.0, 2.0, 0.3), (3.5, 2.2, 0.45)])
+        >>> shapes.shape, controls.shape
+        ((2, 11, 3), (2, 3))
+        """
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(configurations, dtype=np.float64)))
+        f = self.chain.forward(q[:, 0], q[:, 1], q[:, 2])
+        controls = np.column_stack([f["r"], f["omega"], f["h"]])
+        return self._halved_shapes(q, np.ascontiguousarray(controls[:, [0, 2]])), controls
+
+    def _halved_shapes(self, q: NDArray[np.float64], tops: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The steady shapes, the batch halved around the configurations that do not converge."""
+        try:
+            return np.asarray(self._core.steady_shapes(q, tops, self.mass == "rods"))
+        except _core.ConvergenceError:
+            if len(q) == 1:
+                return np.full((1, self.links + 1, 3), np.nan)
+            h = len(q) // 2
+            return np.concatenate([self._halved_shapes(q[:h], tops[:h]), self._halved_shapes(q[h:], tops[h:])])
+
     def jacobian(self, Lbar: float, Tbar: float, c: float) -> NDArray[np.float64]:
         """The Jacobian ``df/dy`` (shape ``(6 (N-1), 6 (N-1))``) at the equilibrium."""
         return self._core.jacobian(float(Lbar), float(Tbar), float(c))

@@ -20,13 +20,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from .._checks import count, positive
+from .._checks import count, non_negative, positive
 from ..control.held_atlas import loop_settings
 from ..control.schedule import RESOLVED, Designed, GainSchedule, gain_schedule
 from ..lumped.model import LumpedModel
 from ..robot.manipulator import Manipulator
 from .held_search import HeldGraph, check_legs, held_graph
-from .held_walk import ACCELERATION, SPEED, STEP, Walk, sample_walk, shapes_at, walk_times, walk_trajectory
+from .held_walk import ACCELERATION, SPEED, STEP, Walk, sample_walk, walk_times, walk_trajectory
 from .plans import Plan
 from .targets import Mode, Target, grid_point, resolve
 
@@ -72,9 +72,7 @@ def plan_with_feedback(atlas: Atlas, start: Target, goal: Target, robot: Manipul
     """
     if atlas.closed_loop_growth is None:
         raise ValueError("planning with feedback needs a closed-loop atlas: rotchain.control.held_atlas (rotchain control --atlas) makes one")
-    hold, speed, acceleration, step = float(hold), positive("speed", speed), positive("acceleration", acceleration), positive("step", step)
-    if not (np.isfinite(hold) and hold >= 0):
-        raise ValueError(f"hold = {hold} is outside its allowed range [0, inf) s")
+    hold, speed, acceleration, step = non_negative("hold", hold), positive("speed", speed), positive("acceleration", acceleration), positive("step", step)
     began = time.perf_counter()
     model = LumpedModel.from_metadata(atlas.metadata).with_links(count("links", links, 2))
     feasible = atlas.feasible(robot) & (model.chain.length - np.hypot(atlas.data["r"], atlas.data["h"]) >= SLACK)
@@ -98,7 +96,7 @@ def _goal_nodes(atlas: Atlas, model: LumpedModel, goal: Target, held: NDArray[np
     if isinstance(goal, Mode):
         mine = np.flatnonzero(held & goal.mask(atlas))
         L, T, C = (np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")[k].ravel()[mine] for k in range(3))
-        shapes, _ = shapes_at(model, np.column_stack([L, T, C]))
+        shapes, _ = model.shapes_at_controls(np.column_stack([L, T, C]))
         mine = mine[np.hypot(shapes[..., 0], shapes[..., 1]).max(axis=1) >= GOAL_RADIUS]
         if not len(mine):
             raise ValueError(f"goal {goal}: no configuration of it in the atlas at least {1e3 * GOAL_RADIUS:g} mm wide is held (by the loop or alone) "
@@ -157,22 +155,21 @@ def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, corners: ND
     sampling, markers, weights, disturbance = loop_settings(atlas.metadata["closed_loop"])
     designed: dict[tuple[float, ...], Designed] = {}
     # Where a loop does not hold the plant halfway to the next, the walk takes a sample there.
-    for _ in range(REFINEMENTS):
+    for refinement in range(REFINEMENTS + 1):
         times = walk_times(walk, robot, speed, acceleration)
         schedule = gain_schedule(model, walk.configurations, times, sampling, markers, weights, disturbance, designed)
         failing = schedule.failing()
-        if not failing.any():
+        if not failing.any() or refinement == REFINEMENTS:
             break
         walk = walk.refined(model, np.flatnonzero(failing))
+    if not schedule.held:
+        return Plan.failed(f"the gain schedule along the walk does not hold the chain: {_worst(schedule, walk)}", model.to_metadata())
     lam = np.array([model.lambda_max(*q) for q in walk.configurations])
     trajectory = walk_trajectory(walk, model.chain, times, hold)
     trajectory = trajectory.with_columns(lambda_max=np.interp(trajectory["t"], times, lam))
     legs = [float(lam[a:b + 1].max()) for a, b in zip(walk.corners[:-1], walk.corners[1:])]
     record = {**schedule.to_record(), "legs": [WALK] * len(legs), "held": schedule.held, "search_seconds": searched, "samples": len(walk.configurations)}
-    plan = Plan([(float(L), float(T), float(c)) for L, T, c in corners], [len(corners) - 1], legs, trajectory, None, None, model.to_metadata(), feedback=record)
-    if not schedule.held:
-        return Plan.failed(f"the gain schedule along the walk does not hold the chain: {_worst(schedule, walk)}", model.to_metadata())
-    return plan
+    return Plan([(float(L), float(T), float(c)) for L, T, c in corners], [len(corners) - 1], legs, trajectory, None, None, model.to_metadata(), feedback=record)
 
 
 def _worst(schedule: GainSchedule, walk: Walk) -> str:

@@ -23,7 +23,7 @@ from ..control.held_atlas import loop_settings
 from ..lumped.model import LumpedModel
 from ..robot.manipulator import Manipulator
 from ..stability.atlas_variables import STABILITY_TOLERANCE
-from .held_walk import SPEED, STEP, sample_walk, shapes_at
+from .held_walk import SPEED, STEP, sample_walk
 
 if TYPE_CHECKING:
     from ..stability.atlas import Atlas
@@ -73,7 +73,7 @@ def held_graph(atlas: Atlas, model: LumpedModel, nodes: NDArray[np.bool_], robot
     weighed by the time a walk along them takes on ``model``'s steady shapes."""
     L, T, C = np.meshgrid(atlas.Lbar, atlas.Tbar, atlas.c, indexing="ij")
     idx = np.flatnonzero(nodes)
-    shapes, controls = shapes_at(model, np.column_stack([L.ravel()[idx], T.ravel()[idx], C.ravel()[idx]]))
+    shapes, controls = model.shapes_at_controls(np.column_stack([L.ravel()[idx], T.ravel()[idx], C.ravel()[idx]]))
     # A grid point without a steady shape of the model is no node.
     found = ~np.isnan(shapes).any(axis=(1, 2))
     nodes = nodes.copy()

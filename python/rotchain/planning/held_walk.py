@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._core import ConvergenceError
 from ..kinematics.chain import Chain
 from ..lumped.model import LumpedModel
 from ..robot.manipulator import Manipulator
@@ -57,34 +56,12 @@ class Walk:
         """The walk with a sample at the middle of each of ``steps`` (their indices), in the
         cube on its straight segment; a ValueError where one has no steady shape."""
         middle = 0.5 * (self.configurations[steps] + self.configurations[steps + 1])
-        shapes, controls = shapes_at(model, middle)
-        if np.isnan(shapes).any() or np.isnan(controls).any():
-            raise ValueError(f"no steady shape between samples {steps.tolist()} of the walk: the model's equilibrium does not converge there")
+        shapes, controls = _checked_shapes(model, middle)
         position = np.concatenate([np.arange(len(self.configurations)), steps + 0.5])
         order = np.argsort(position, kind="stable")
         corners = [int(np.searchsorted(position[order], k)) for k in self.corners]
         return Walk(np.vstack([self.configurations, middle])[order], np.concatenate([self.shapes, shapes])[order],
                     np.vstack([self.controls, controls])[order], corners)
-
-
-def shapes_at(model: LumpedModel, configurations: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The model's steady shapes at ``configurations`` (NaN where its equilibrium does
-    not converge) and their signed controls."""
-    q = np.ascontiguousarray(configurations, dtype=np.float64)
-    f = model.chain.forward(q[:, 0], q[:, 1], q[:, 2])
-    controls = np.column_stack([f["r"], f["omega"], f["h"]])
-    return _shapes(model, q, np.ascontiguousarray(controls[:, [0, 2]])), controls
-
-
-def _shapes(model: LumpedModel, q: NDArray[np.float64], tops: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The steady shapes, the batch halved around the configurations that do not converge."""
-    try:
-        return np.asarray(model._core.steady_shapes(q, tops, model.mass == "rods"))
-    except ConvergenceError:
-        if len(q) == 1:
-            return np.full((1, model.links + 1, 3), np.nan)
-        h = len(q) // 2
-        return np.concatenate([_shapes(model, q[:h], tops[:h]), _shapes(model, q[h:], tops[h:])])
 
 
 def sample_walk(model: LumpedModel, waypoints: ArrayLike, step: float = STEP) -> Walk:
@@ -95,29 +72,30 @@ def sample_walk(model: LumpedModel, waypoints: ArrayLike, step: float = STEP) ->
     ends = np.asarray(waypoints, dtype=np.float64)
     if ends.ndim != 2 or ends.shape[1] != 3 or len(ends) < 2:
         raise ValueError(f"waypoints must be at least two rows (Lbar, Tbar, c), not of shape {ends.shape}")
-    parts, corners = [ends[:1]], [0]
-    for a, b in zip(ends[:-1], ends[1:]):
-        f = _fractions(model, a, b, step)
-        parts.append(a + f[1:, None] * (b - a))
+    parts, corners = [], [0]
+    for k, (a, b) in enumerate(zip(ends[:-1], ends[1:])):
+        f, shapes, controls = _fractions(model, a, b, step)
+        # Each segment after the first starts where the one before it ended.
+        first = 0 if k == 0 else 1
+        parts.append((a + f[first:, None] * (b - a), shapes[first:], controls[first:]))
         corners.append(corners[-1] + len(f) - 1)
-    q = np.vstack(parts)
-    shapes, controls = shapes_at(model, q)
+    q, shapes, controls = (np.concatenate([part[j] for part in parts]) for j in range(3))
     return Walk(q, shapes, controls, corners)
 
 
-def _fractions(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64], step: float) -> NDArray[np.float64]:
+def _fractions(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64], step: float) -> tuple[NDArray[np.float64], ...]:
     """Fractions of the segment from ``a`` to ``b`` at which consecutive shapes differ by
-    at most ``step`` and the rotation speeds by :data:`OMEGA_STEP`; each round computes the
-    shapes at the new midpoints only. A step still too long once its interval is
+    at most ``step`` and the rotation speeds by :data:`OMEGA_STEP`, with the shapes and
+    controls there; each round computes the shapes at the new midpoints only. A step still too long once its interval is
     narrower than ``1 / MOST_SAMPLES`` is a jump, not a fast change."""
     f = np.array([0.0, 1.0])
-    shapes, controls = _checked_shapes(model, a, b, f)
+    shapes, controls = _checked_shapes(model, a + f[:, None] * (b - a))
     while True:
         moves = np.linalg.norm(np.diff(shapes, axis=0), axis=-1).max(axis=1)
         speeds = np.abs(np.diff(np.log(controls[:, 1])))
         long = (moves > step) | (speeds > OMEGA_STEP)
         if not long.any():
-            return f
+            return f, shapes, controls
         narrow = long & (np.diff(f) < 1.0 / MOST_SAMPLES)
         if narrow.any() or len(f) > MOST_SAMPLES:
             k = int(np.flatnonzero(narrow)[0]) if narrow.any() else int(np.argmax(moves))
@@ -125,19 +103,19 @@ def _fractions(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64
                              f"on the way to {b}: no {MOST_SAMPLES} samples bring the steps below {1e3 * step:g} mm and {OMEGA_STEP:.0%}")
         split = np.flatnonzero(long)
         middle = 0.5 * (f[split] + f[split + 1])
-        new_shapes, new_controls = _checked_shapes(model, a, b, middle)
+        new_shapes, new_controls = _checked_shapes(model, a + middle[:, None] * (b - a))
         order = np.argsort(np.concatenate([f, middle]), kind="stable")
         f = np.concatenate([f, middle])[order]
         shapes, controls = np.concatenate([shapes, new_shapes])[order], np.concatenate([controls, new_controls])[order]
 
 
-def _checked_shapes(model: LumpedModel, a: NDArray[np.float64], b: NDArray[np.float64], f: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The shapes and controls at fractions ``f`` of the segment; a ValueError where one is
+def _checked_shapes(model: LumpedModel, q: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The shapes and controls at the configurations ``q``; a ValueError where one is
     missing."""
-    shapes, controls = shapes_at(model, a + f[:, None] * (b - a))
+    shapes, controls = model.shapes_at_controls(q)
     missing = np.isnan(shapes).any(axis=(1, 2)) | np.isnan(controls).any(axis=1)
     if missing.any():
-        raise ValueError(f"no steady shape or controls at {a + f[missing][0] * (b - a)} on the way from {a} to {b}: the model's equilibrium or the shooting does not converge")
+        raise ValueError(f"no steady shape or controls at {q[missing][0]}: the model's equilibrium or the shooting does not converge there")
     return shapes, controls
 
 
