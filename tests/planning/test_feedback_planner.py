@@ -9,7 +9,7 @@ import pytest
 import rotchain
 from rotchain.control.held_atlas import held_atlas
 from rotchain.planning.feedback_planner import plan_with_feedback
-from rotchain.planning.held_walk import OMEGA_STEP, sample_walk, walk_times
+from rotchain.planning.held_walk import OMEGA_STEP, sample_walk, walk_times, walk_trajectory
 from rotchain.planning.plans import Plan
 
 MODEL = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
@@ -66,6 +66,24 @@ def test_planning_with_feedback_needs_a_closed_loop_atlas_and_a_held_goal(atlas)
         plan_with_feedback(atlas, (10.0, 0.8, 0.55), (11.0, 1.0, 0.6), rotchain.Manipulator(), speed=0.0)
     with pytest.raises(ValueError, match="outside the atlas"):
         plan_with_feedback(atlas, (10.0, 0.8, 0.55), (30.0, 1.0, 0.6), rotchain.Manipulator())
+    for name, bad in (("hold", -1.0), ("step", 0.0), ("acceleration", np.nan), ("links", 1), ("max_rounds", 0)):
+        with pytest.raises(ValueError, match=name):
+            plan_with_feedback(atlas, (10.0, 0.8, 0.55), (11.0, 1.0, 0.6), rotchain.Manipulator(), **{name: bad})
+
+
+def test_bad_walk_input_is_refused_by_name():
+    with pytest.raises(ValueError, match="step"):
+        sample_walk(MODEL, [(10.0, 0.8, 0.55), (11.0, 1.0, 0.6)], step=-1e-3)
+    with pytest.raises(ValueError, match="waypoints"):
+        sample_walk(MODEL, [(10.0, 0.8, 0.55)])
+    walk = sample_walk(MODEL, [(10.0, 0.8, 0.55), (11.0, 1.0, 0.6)])
+    with pytest.raises(ValueError, match="speed"):
+        walk_times(walk, rotchain.Manipulator(), speed=0.0)
+    times = walk_times(walk, rotchain.Manipulator())
+    with pytest.raises(ValueError, match="dt"):
+        walk_trajectory(walk, MODEL.chain, times, dt=0.0)
+    with pytest.raises(ValueError, match="hold"):
+        walk_trajectory(walk, MODEL.chain, times, hold=np.inf)
 
 
 def test_a_refined_walk_takes_a_sample_halfway_and_keeps_its_corners():

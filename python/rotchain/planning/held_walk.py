@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._checks import non_negative, positive
 from ..kinematics.chain import Chain
 from ..lumped.model import LumpedModel
 from ..robot.manipulator import Manipulator
@@ -69,6 +70,7 @@ def sample_walk(model: LumpedModel, waypoints: ArrayLike, step: float = STEP) ->
     until no node moves more than ``step`` (m) and the rotation speed changes by at most
     :data:`OMEGA_STEP` between samples; a ValueError where a segment would need more than
     :data:`MOST_SAMPLES`."""
+    step = positive("step", step)
     ends = np.asarray(waypoints, dtype=np.float64)
     if ends.ndim != 2 or ends.shape[1] != 3 or len(ends) < 2:
         raise ValueError(f"waypoints must be at least two rows (Lbar, Tbar, c), not of shape {ends.shape}")
@@ -124,6 +126,7 @@ def walk_times(walk: Walk, robot: Manipulator, speed: float = SPEED, acceleratio
     than the shape's ``speed`` and the robot's rates allow, speeding up and slowing down
     within ``acceleration`` and the robot's accelerations (a forward and a backward pass
     over the path, as time-optimal path parameterisation does)."""
+    speed, acceleration = positive("speed", speed), positive("acceleration", acceleration)
     d = np.maximum(walk.moves(), 1e-12)
     dc = np.abs(np.diff(walk.controls, axis=0))
     with np.errstate(divide="ignore"):
@@ -148,6 +151,7 @@ def walk_trajectory(walk: Walk, chain: Chain, times: NDArray[np.float64], hold: 
     between samples the configuration moves along its straight segment, and the controls
     are ``chain``'s own there (no interpolation of the controls, which would take the
     top beyond the chain's reach near the straight chain)."""
+    hold, dt = non_negative("hold", hold), positive("dt", dt)
     t = np.union1d(np.arange(0.0, times[-1], dt), times)
     q = np.column_stack([np.interp(t, times, walk.configurations[:, k]) for k in range(3)])
     f = chain.forward(q[:, 0], q[:, 1], q[:, 2])
