@@ -20,7 +20,8 @@ OUT = HERE / "architecture.svg"
 #: the floor makes. The stages stand between the face
 #: (bindings, command line) and the ground (numerics, checks) that every stage may use.
 FLOORS = [
-    ("Command line", [], ["rotchain/cli/"], "rotchain atlas | plan | modes | simulate | arm | control"),
+    ("Command line", [], ["rotchain/cli/"], "rotchain atlas | plan | modes | simulate | arm | control | show"),
+    ("3-D view", [], ["rotchain/view/"], "Scene: pages for the browser, stills"),
     ("Figures", [], ["rotchain/plots/"], "a module per stage, one house style"),
     ("Bindings", ["src/python/"], ["rotchain/_core.pyi"], "rotchain._core, cut by stage"),
     ("Planning", ["src/planning/"], ["rotchain/planning/"], "Plan: legs, graph, search, routes"),
@@ -50,7 +51,7 @@ def _text(x: float, y: float, s: str, size: int = 13, weight: str = "normal", fi
 
 def _floor(i: int, name: str, rust: list[str], python: list[str], makes: str) -> list[str]:
     y = TOP + i * ROW_H
-    stage = not (i < 3 or name == "Ground")
+    stage = not (i < 4 or name == "Ground")
     fill, stroke = ("#eef3fa", "#35608f") if stage else ("#f6f6f6", "#888888")
     out = [f'<rect x="20" y="{y}" width="{WIDTH - 40}" height="{ROW_H - 8}" rx="6" fill="{fill}" stroke="{stroke}"/>']
     cells = (name, "  ".join(rust) or "—", "  ".join(python) or "—", makes)

@@ -14,10 +14,10 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 LONGEST = 60
 
 #: The stages, bottom to top: each may import only itself and those before it. On both
-#: sides each stage is one folder under its own name; the figures and the command line
-#: stand above them on the Python side only.
+#: sides each stage is one folder under its own name; the figures, the 3-D view and the
+#: command line stand above them on the Python side only.
 STAGES = ("kinematics", "lumped", "stability", "robot", "simulation", "control", "planning")
-PYTHON_TOP = ("plots", "cli")
+PYTHON_TOP = ("plots", "view", "cli")
 #: What every stage may use: the crate's error, its names and numerics in Rust; the shared
 #: argument checks and the compiled core in Python.
 GROUND = {"rust": ("error", "names", "numerics"), "python": ("_checks", "_core")}

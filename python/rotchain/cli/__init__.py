@@ -1,5 +1,5 @@
 """The command line: ``rotchain shapes``, ``atlas``, ``plan``, ``modes``, ``simulate``,
-``arm``, ``control`` (also ``python -m rotchain``). Each subcommand is a module of this package with its
+``arm``, ``control``, ``show`` (also ``python -m rotchain``). Each subcommand is a module of this package with its
 ``NAME``, ``HELP``, ``options`` (its arguments) and ``run`` (parse, call the library,
 print; the exit code); :mod:`.arguments` has the argument types and the options several
 share, :mod:`.presets` what the names of presets and robots stand for."""
@@ -11,11 +11,11 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ConvergenceError, __version__
-from . import arm, atlas, control, modes, plan, shapes, simulate
+from . import arm, atlas, control, modes, plan, shapes, show, simulate
 from .arguments import out_of_range
 
 #: The subcommands, in the order the help lists them.
-SUBCOMMANDS = (shapes, atlas, plan, modes, simulate, arm, control)
+SUBCOMMANDS = (shapes, atlas, plan, modes, simulate, arm, control, show)
 
 
 def parser() -> argparse.ArgumentParser:

@@ -45,9 +45,10 @@ class HeldRun:
     """A run with the loop closed: the simulation's frames (``t``, ``theta``,
     ``positions`` ``(frames, N+1, 3)``, inertial), the loop's frames (``frame_t``, the
     top's ``deviation``, its ``rate`` and the ``command`` there, rotating frame), the
-    rotation speed ``omega``, the steady shape held (``steady``, rotating frame), and when
+    rotation speed ``omega``, the steady shape held (``steady``, rotating frame), when
     the command first passed the robot's limit (``saturated``) and when the chain was lost
-    (``lost``), None where neither happened."""
+    (``lost``), None where neither happened, and the markers' ``arc_length`` (fractions of
+    the chain's length)."""
 
     t: NDArray[np.float64]
     theta: NDArray[np.float64]
@@ -60,6 +61,7 @@ class HeldRun:
     steady: NDArray[np.float64]
     saturated: float | None
     lost: float | None
+    arc_length: NDArray[np.float64]
 
     def rotating(self) -> NDArray[np.float64]:
         """The nodes at each frame in the robot's rotating frame ``(frames, N+1, 3)`` (m)."""
@@ -83,18 +85,35 @@ class HeldRun:
         return np.asarray(self.command + 2 * np.cross(w, self.rate) + np.cross(w, np.cross(w, self.deviation)), dtype=np.float64)
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the run to an ``.npz`` file: its arrays by their names, ``omega``, and
-        ``saturated`` and ``lost`` (s; NaN where they did not happen)."""
+        """Writes the run to an ``.npz`` file (:meth:`load` reads it): its arrays by their
+        names, ``omega``, and ``saturated`` and ``lost`` (s; NaN where they did not happen)."""
         # By name, as Any: numpy's stubs read any keyword of savez as its allow_pickle.
-        arrays: dict[str, Any] = {name: getattr(self, name) for name in ("t", "theta", "positions", "frame_t", "deviation", "rate", "command", "steady")}
+        arrays: dict[str, Any] = {name: getattr(self, name) for name in _HELD_ARRAYS}
         nan = lambda x: np.float64(np.nan if x is None else x)
         np.savez_compressed(path, **arrays, omega=np.float64(self.omega), saturated=nan(self.saturated), lost=nan(self.lost))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> HeldRun:
+        """Reads a run written by :meth:`save` (one written without the markers' arc
+        lengths has none)."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                d = {key: f[key] for key in f.files}
+            when = lambda x: None if np.isnan(x) else float(x)
+            return cls(d["t"], d["theta"], d["positions"], d["frame_t"], d["deviation"], d["rate"], d["command"], float(d["omega"]), d["steady"],
+                       when(d["saturated"]), when(d["lost"]), d.get("arc_length", np.zeros(0)))
+        except (OSError, ValueError, KeyError) as e:
+            raise ValueError(f"{str(path)!r} is not a readable closed-loop run: {e}") from None
 
     def correction(self) -> tuple[float, float]:
         """The top's largest correction: its distance from the robot's own path (m) and
         its acceleration in the inertial frame (m/s^2, :meth:`inertial_correction`)."""
         inertial = self.inertial_correction()
         return float(np.linalg.norm(self.deviation, axis=1).max(initial=0.0)), float(np.linalg.norm(inertial, axis=1).max(initial=0.0))
+
+
+#: The arrays a HeldRun's file keeps, by name.
+_HELD_ARRAYS = ("t", "theta", "positions", "frame_t", "deviation", "rate", "command", "steady", "arc_length")
 
 
 @dataclass(frozen=True)
@@ -210,7 +229,7 @@ def hold(loop: Loop | Holder, duration: float = 10.0, *, model: LumpedModel | No
                                           list(markers.positions), sensed[0], sensed[1], int(seed), [0.0], reference[None], float(acceleration), positive("lost", lost), friction=core_values(friction))
     when = lambda x: None if np.isnan(x) else float(x)
     return HeldRun(out["t"], out["theta"], out["positions"], out["frame_t"], out["deviation"], out["rate"], out["command"], omega, steady,
-                   when(out["saturated"]), when(out["lost"]))
+                   when(out["saturated"]), when(out["lost"]), np.array(markers.positions))
 
 
 #: A run holds its shape when, over its last second, no node is further than this (m) from

@@ -167,7 +167,7 @@ class CorrectedTop:
         robot's path), its ``steady`` shape at rotation speed ``omega``."""
         f = {key: np.array(value) for key, value in self.frames.items()}
         theta = np.interp(t, self.dt * np.arange(len(self.path.theta)), self.path.theta)
-        return HeldRun(t, theta, positions, f["t"], f["deviation"], f["rate"], f["command"], omega, steady, self.saturated, self.lost)
+        return HeldRun(t, theta, positions, f["t"], f["deviation"], f["rate"], f["command"], omega, steady, self.saturated, self.lost, np.array(self.markers.positions))
 
 
 def _steps(duration: float, output_dt: float, timestep: float) -> tuple[int, int, float]:

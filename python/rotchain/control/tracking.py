@@ -60,7 +60,7 @@ def track(schedule: GainSchedule, trajectory: Trajectory, *, hold: float = 0.0, 
                                           np.ascontiguousarray(s.reference * scale), float(acceleration), positive("lost", lost), friction=core_values(friction))
     when = lambda x: None if np.isnan(x) else float(x)
     return HeldRun(out["t"], out["theta"], out["positions"], out["frame_t"], out["deviation"], out["rate"], out["command"], float(run_controls["omega"][-1]), steady,
-                   when(out["saturated"]), when(out["lost"]))
+                   when(out["saturated"]), when(out["lost"]), np.array(s.markers.positions))
 
 
 def tracked_setting(schedule: GainSchedule, trajectory: Trajectory, draw: ModelDraw | None, links: int | None, start: Sequence[float] | None = None,

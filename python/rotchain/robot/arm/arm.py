@@ -151,6 +151,17 @@ class Arm:
         pose = self._data.oMf[self._frame]
         return np.array(pose.translation), np.array(pose.rotation)
 
+    def joint_origins(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The base's origin, each joint's and the tool point (rows, m, base frame) at
+        joint positions ``q`` (rad): the arm drawn as a line through its joints.
+
+        >>> Arm.vs060().joint_origins(np.zeros(6)).shape
+        (8, 3)
+        """
+        self._kinematics(np.asarray(q, dtype=np.float64))
+        joints = [np.array(self._data.oMi[i].translation) for i in range(1, self._model.njoints)]
+        return np.vstack([np.zeros(3), *joints, np.array(self._data.oMf[self._frame].translation)])
+
     def pose_error(self, q: ArrayLike, position: ArrayLike, rotation: ArrayLike) -> NDArray[np.float64]:
         """The tool's pose error at ``q``: the position error (m) and the rotation vector
         (rad, base frame) that would take the tool frame to ``position`` and ``rotation``."""

@@ -1,0 +1,138 @@
+"""A scene as one self-contained HTML page: plotly's 3-D figure with its library inlined,
+so that any browser opens it offline and without a server; a time slider, play and pause
+at real speed, the mode and the controls in the title as the time runs (the ``view``
+extra).
+
+The page's figure is the ``div`` of class ``js-plotly-plot``; its traces are named (see
+:data:`NAMES`) so that a reader or a test finds them, and its frames are named by their
+index.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+from .scene import Scene
+
+#: The traces' names: static first, then per frame.
+NAMES = {"axis": "axis", "fixed_end": "fixed end", "markers": "markers (the robot's camera)", "circle": "the top's circle", "arm": "VS-060"}
+#: The colour scale of the chains' values.
+COLOURSCALE = "Viridis"
+#: Where the camera looks from at first, in the scene's own units.
+CAMERA = {"eye": {"x": 1.5, "y": 1.5, "z": 0.6}}
+#: The chain's height over its width on screen without the arm, which shows the true scale.
+TALL = 1.6
+
+
+def plotly() -> Any:
+    """``plotly.graph_objects``, or an ImportError that names the extra."""
+    try:
+        import plotly.graph_objects as go
+    except ImportError:
+        raise ImportError("the 3-D view needs plotly: pip install 'rotchain[view]'") from None
+    return go
+
+
+def write_html(scene: Scene, path: str | os.PathLike[str]) -> str:
+    """Writes the scene's page to ``path`` (one file, plotly's library inside) and
+    returns the path."""
+    plotly()
+    import plotly.io as pio
+
+    # Built as plain dicts and written unvalidated: validating thousands of frames as
+    # plotly's objects takes five times as long as writing them.
+    pio.write_html(figure(scene), str(path), validate=False, include_plotlyjs=True, full_html=True, auto_play=False,
+                   config={"displaylogo": False, "responsive": True})
+    return str(path)
+
+
+def figure(scene: Scene) -> dict[str, Any]:
+    """The scene as a plotly figure (its ``data``, ``layout`` and ``frames`` as plain
+    dicts), one frame per scene frame."""
+    captions, first = scene.captions(), _moving(scene, 0)
+    moving = list(range(2, 2 + len(first)))
+    frames = [{"data": _moving(scene, k) if k else first, "traces": moving, "name": str(k), "layout": {"title": {"text": captions[k]}}}
+              for k in range(len(scene.t))]
+    layout = {"title": {"text": captions[0], "x": 0.02, "font": {"size": 14}}, "scene": _axes(scene), "legend": {"x": 0.0, "y": 0.9},
+              "updatemenus": [_buttons(scene)], "sliders": [_slider(scene)], "margin": {"l": 0, "r": 0, "t": 40, "b": 40}, "height": 760}
+    return {"data": _still(scene) + first, "layout": layout, "frames": frames}
+
+
+def _still(scene: Scene) -> list[dict[str, Any]]:
+    """The axis and the fixed end."""
+    top = max(float(np.nanmax(k.nodes[..., 2])) for k in scene.tracks)
+    low = min(0.0, min(float(np.nanmin(k.nodes[..., 2])) for k in scene.tracks))
+    axis = _line([0.0, 0.0], [0.0, 0.0], [low - 0.05 * (top - low), top + 0.1 * (top - low)], mode="lines", name=NAMES["axis"],
+                 line={"color": "grey", "width": 3, "dash": "dash"}, hoverinfo="skip")
+    end = _line([0.0], [0.0], [0.0], mode="markers", name=NAMES["fixed_end"], marker={"size": 6, "color": "black", "symbol": "diamond"})
+    return [axis, end]
+
+
+def _line(x: Any, y: Any, z: Any, **style: Any) -> dict[str, Any]:
+    """A ``scatter3d`` trace, its arrays as plain JSON lists to the micrometre."""
+    rounded = lambda v: np.round(np.asarray(v, dtype=np.float64), 6).tolist()  # noqa: E731
+    return {"type": "scatter3d", "x": rounded(x), "y": rounded(y), "z": rounded(z), **style}
+
+
+def _moving(scene: Scene, k: int) -> list[dict[str, Any]]:
+    """The traces of frame ``k``: each chain and its markers, the top's circle, the arm."""
+    lo, hi = _range(scene)
+    out = []
+    for i, track in enumerate(scene.tracks):
+        x = track.nodes[k]
+        colour = {"color": np.round(track.value[k], 6).tolist(), "colorscale": COLOURSCALE, "cmin": lo, "cmax": hi}
+        bar = {"showscale": True, "colorbar": {"title": {"text": scene.colour_title}, "x": 0.95}} if i == 0 else {}
+        out.append(_line(x[:, 0], x[:, 1], x[:, 2], mode="lines+markers", name=track.name, line={**colour, "width": 7}, marker={**colour, "size": 3, **bar}))
+        if track.markers is not None:
+            m = track.markers[k]
+            out.append(_line(m[:, 0], m[:, 1], m[:, 2], mode="markers", name=NAMES["markers"], showlegend=i == 0,
+                             marker={"size": 5, "color": "crimson", "symbol": "circle-open"}))
+    out.append(_circle(scene, k))
+    if scene.arm is not None:
+        a = scene.arm[k]
+        out.append(_line(a[:, 0], a[:, 1], a[:, 2], mode="lines+markers", name=NAMES["arm"], line={"color": "#ff8c1a", "width": 18},
+                         marker={"size": 5, "color": "#444"}))
+    return out
+
+
+def _circle(scene: Scene, k: int) -> dict[str, Any]:
+    """The circle the top turns on at frame ``k``, at its radius and height then."""
+    r, _, h = scene.controls[k]
+    a = np.linspace(0.0, 2 * np.pi, 61)
+    return _line(r * np.cos(a), r * np.sin(a), np.full(61, h), mode="lines", name=NAMES["circle"], line={"color": "steelblue", "width": 2}, hoverinfo="skip")
+
+
+def _range(scene: Scene) -> tuple[float, float]:
+    values = np.concatenate([k.value.ravel() for k in scene.tracks])
+    values = values[np.isfinite(values)]
+    return (float(values.min()), float(values.max())) if values.size else (0.0, 1.0)
+
+
+def _axes(scene: Scene) -> dict[str, Any]:
+    """Axes in m; the true scale with the arm, the chain stretched sideways without it."""
+    names = {f"{c}axis": {"title": {"text": f"{c} (m)"}} for c in "xyz"}
+    if scene.arm is not None:
+        return {**names, "aspectmode": "data", "camera": CAMERA}
+    points = np.concatenate([k.nodes.reshape(-1, 3) for k in scene.tracks])
+    span = np.nanmax(points, axis=0) - np.nanmin(points, axis=0)
+    width = max(float(span[0]), float(span[1]), 1e-6)
+    return {**names, "aspectmode": "manual", "aspectratio": {"x": float(span[0]) / width, "y": float(span[1]) / width, "z": TALL}, "camera": CAMERA}
+
+
+def _buttons(scene: Scene) -> dict[str, Any]:
+    """Play at real speed from the current frame, and pause."""
+    ms = 1e3 * float(np.median(np.diff(scene.t))) if len(scene.t) > 1 else 40.0
+    play = {"frame": {"duration": ms, "redraw": True}, "fromcurrent": True, "transition": {"duration": 0}, "mode": "immediate"}
+    pause = {"frame": {"duration": 0, "redraw": False}, "mode": "immediate", "transition": {"duration": 0}}
+    return {"type": "buttons", "direction": "left", "x": 0.02, "y": 0.02, "xanchor": "left", "yanchor": "bottom", "showactive": False,
+            "buttons": [{"label": "Play", "method": "animate", "args": [None, play]}, {"label": "Pause", "method": "animate", "args": [[None], pause]}]}
+
+
+def _slider(scene: Scene) -> dict[str, Any]:
+    """One step per frame, its label the time; only the current one is written out."""
+    go_to = {"frame": {"duration": 0, "redraw": True}, "mode": "immediate", "transition": {"duration": 0}}
+    steps = [{"method": "animate", "label": f"{t:.2f} s", "args": [[str(k)], go_to]} for k, t in enumerate(scene.t)]
+    return {"active": 0, "steps": steps, "x": 0.15, "len": 0.8, "y": 0.0, "yanchor": "bottom", "ticklen": 0, "tickcolor": "rgba(0,0,0,0)", "font": {"color": "rgba(0,0,0,0)"},
+            "currentvalue": {"prefix": "t = ", "font": {"color": "#333", "size": 13}}, "pad": {"t": 10}}
