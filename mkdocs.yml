@@ -19,6 +19,7 @@ nav:
   - Simulation: simulation.md
   - Control: control.md
   - Planning: planning.md
+  - The 3-D view: view.md
   - Distributed: distributed.md
   - The command line: command_line.md
   - Findings: findings.md

@@ -1,7 +1,7 @@
 """The 3-D view of a long run: a 100 s simulation at 40 links (a bow turning, 0.02 s
-between frames), its page written at 25 frames a second and at every frame, and a
-still; the page's size and the time to build and write each, in one run, against the
-time to simulate the run.
+between frames), its page written at 25 frames a second (every other frame) and at
+every frame, and a still; the page's size and the time to build and write each, in one
+run, against the time to simulate the run.
 
     python benches/python/view_page.py [--duration 100] [--links 40]
 """
@@ -32,9 +32,9 @@ def main() -> None:
     simulated = time.perf_counter() - began
     print(f"simulated {args.duration:g} s at {args.links} links, {len(sim.t)} frames: {simulated:.1f} s")
     folder = tempfile.mkdtemp()
-    for fps in (25.0, 50.0):
+    for fps, most in ((25.0, 3000), (50.0, len(sim.t))):
         began = time.perf_counter()
-        view = scene(sim, fps=fps)
+        view = scene(sim, fps=fps, max_frames=most)
         path = write_html(view, os.path.join(folder, f"view{fps:g}.html"))
         spent = time.perf_counter() - began
         print(f"page at {fps:g} frames/s ({view.decimation()}): {os.path.getsize(path) / 1e6:.1f} MB in {spent:.1f} s "

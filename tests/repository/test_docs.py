@@ -53,7 +53,7 @@ def blocks(path: pathlib.Path, info: str) -> list[tuple[int, str]]:
 
 
 #: What the examples of a module (by its name's start) or a page need beyond the test extra's core.
-NEEDS = {"rotchain.robot.arm": "pinocchio", "docs/arm.md": "pinocchio"}
+NEEDS = {"rotchain.robot.arm": "pinocchio", "docs/arm.md": "pinocchio", "docs/view.md": "plotly"}
 
 
 def _needs(name: str) -> None:

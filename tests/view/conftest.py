@@ -24,7 +24,7 @@ def bow_run():
 def held_run():
     plant = Plant.at(MODEL, 11.0, 1.0, 0.6)
     c = design(plant)
-    return hold(Loop(c, kalman(plant, sampling=c.sampling)), duration=2.0)
+    return hold(Loop(c, kalman(plant, sampling=c.sampling)), duration=4.0)
 
 
 @pytest.fixture(scope="session")

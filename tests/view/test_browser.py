@@ -64,12 +64,19 @@ def test_the_slider_moves_the_chain_and_the_pixels_change(page):
     assert (np.abs(a - b).sum(axis=-1) > 30).mean() > 1e-3
 
 
-def test_play_runs_the_frames_no_faster_than_real_time_and_pause_stops_them(page):
+def test_play_runs_at_real_speed_and_pause_stops_it(page):
     tab = page(0)
+    tab.evaluate(f"window.clicks = []; {PLOT}.on('plotly_buttonclicked', e => window.clicks.push(performance.now()))")
     tab.get_by_text("Play", exact=True).click()
-    tab.wait_for_timeout(800)
+    tab.wait_for_timeout(1000)
     tab.get_by_text("Pause", exact=True).click()
-    stopped = tab.evaluate(f"{PLOT}._fullLayout.title.text")
+    tab.wait_for_timeout(400)
+    played, caption = _state(tab)
+    pressed = tab.evaluate("window.clicks")
+    elapsed = (pressed[1] - pressed[0]) / 1e3
+    t = float(caption.split(" s ")[0].removeprefix("t = "))
+    # The frame shown is the one of the wall-clock time played, a frame's drawing behind
+    # at most (software rendering takes up to 0.2 s a frame); the slider moved with it.
+    assert elapsed - 0.5 <= t <= elapsed + 0.05 and played > 0
     tab.wait_for_timeout(500)
-    t = float(stopped.split(" s ")[0].removeprefix("t = "))
-    assert 0.0 < t <= 0.8 + 0.3 and tab.evaluate(f"{PLOT}._fullLayout.title.text") == stopped
+    assert _state(tab) == [played, caption]

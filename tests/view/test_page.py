@@ -1,6 +1,7 @@
 """The page and the still without a browser: one file with plotly inside and nothing to
 fetch, a frame per scene frame with its caption, the atlas's surfaces by mode, the PNG."""
 
+import json
 import re
 
 import numpy as np
@@ -19,6 +20,9 @@ def test_the_page_is_one_file_that_fetches_nothing(tmp_path, held_run):
     text = open(path).read()
     assert "Plotly" in text and len(text) > 3e6
     assert not re.search(r"<script[^>]+src=", text) and not re.search(r"<link[^>]+href=\"http", text)
+    # The player knows the frames' times.
+    times = json.loads(re.search(r"times = (\[[^\]]*\])", text).group(1))
+    assert np.allclose(times, scene(held_run).t, atol=1e-6)
 
 
 def test_each_frame_carries_its_shapes_and_its_caption(held_run):
@@ -32,8 +36,9 @@ def test_each_frame_carries_its_shapes_and_its_caption(held_run):
     assert [names[k] for k in frames[7]["traces"]] == [t["name"] for t in frames[7]["data"]]
     layout = fig["layout"]
     assert len(layout["sliders"][0]["steps"]) == len(s.t)
-    play = layout["updatemenus"][0]["buttons"][0]
-    assert play["label"] == "Play" and play["args"][1]["frame"]["duration"] == pytest.approx(1e3 * np.median(np.diff(s.t)))
+    # Play and Pause are the page's player's: plotly's own animation would slow down
+    # where a frame takes longer to draw than its time.
+    assert [(b["label"], b["method"]) for b in layout["updatemenus"][0]["buttons"]] == [("Play", "skip"), ("Pause", "skip")]
 
 
 def test_the_atlas_page_has_a_surface_per_mode_the_plans_path_and_a_slice_per_lbar(plan):

@@ -144,3 +144,20 @@ def test_files_that_hold_no_run_are_refused_by_name(tmp_path, bow_run, held_run)
                           ("run.txt", "no simulation, closed-loop run"), ("missing.npz", "does not exist")]:
         with pytest.raises(ValueError, match=message):
             read(tmp_path / name)
+
+
+def test_an_ensembles_kept_runs_are_shown_frame_by_frame_with_their_drawn_chains(bow_run):
+    q = rotchain.Chain().configuration(3.0, 2.0, 0.3)
+    trajectory = rotchain.Manipulator().time_parameterise([q.controls] * 2, hold=[1.0, 0.0])
+    model = rotchain.LumpedModel(rotchain.Chain(), links=10)
+    ensemble = rotchain.simulate_ensemble(model, q, trajectory, runs=3, windows=[(0.0, 1.0)], frames=True, uncertainty=rotchain.Uncertainty())
+    s = scene(ensemble, side=True)
+    frames = min(len(r.simulation.t) for r in ensemble.runs)
+    assert [k.name for k in s.tracks] == ["run 1", "run 2", "run 3"] and s.source_frames == frames
+    # Each run's tension is read with its own drawn chain.
+    from rotchain.view.sources import _runs
+
+    chains, _ = _runs(ensemble, None)
+    assert [c.density for c in chains] == [r.draw.model.chain.density for r in ensemble.runs] and len({c.density for c in chains}) == 3
+    with pytest.raises(ValueError, match="kept no frames"):
+        scene(rotchain.simulate_ensemble(model, q, trajectory, runs=2, windows=[(0.0, 1.0)]))

@@ -16,7 +16,7 @@ HELP = "a run, a plan or an atlas in 3-D: one HTML page for any browser, offline
 
 def options(p: argparse.ArgumentParser) -> None:
     """The options of ``rotchain show``."""
-    p.add_argument("files", nargs="+", metavar="FILE",
+    p.add_argument("files", nargs="*", metavar="FILE",
                    help="a simulation or closed-loop run (.npz from rotchain simulate), a plan (.json), a joint trajectory (.json or .csv from "
                         "rotchain arm), or an atlas (.h5, .nc, .npz); several runs of the same times are overlaid, an atlas may come with a plan")
     p.add_argument("-o", "--output", default="view.html", help="the page (default view.html)")
@@ -35,6 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from ..stability.atlas import Atlas
     from ..view.sources import read
 
+    if not args.files:
+        raise ValueError("give a file to show: a run, a plan or an atlas")
     started = time.perf_counter()
     sources = [read(path) for path in args.files]
     atlases = [s for s in sources if isinstance(s, Atlas)]

@@ -14,8 +14,10 @@ from numpy.typing import NDArray
 from ..planning.plans import Plan
 from ..plots.style import mode_color
 from ..stability.atlas import Atlas
-from .page import CAMERA, plotly
+from .page import plotly
 
+#: Where the camera looks at the cube from at first, in the cube's own units.
+CAMERA = {"eye": {"x": 1.5, "y": 1.5, "z": 0.6}}
 #: ``lambda_max`` (1/s) at which the slice's colours saturate.
 SLICE_RANGE = 2.0
 

@@ -10,6 +10,7 @@ index.
 
 from __future__ import annotations
 
+import json
 import os
 from typing import Any
 
@@ -20,8 +21,38 @@ from .scene import Scene
 NAMES = {"axis": "axis", "fixed_end": "fixed end", "markers": "markers (the robot's camera)", "circle": "the top's circle", "arm": "VS-060"}
 #: The colour scale of the chains' values.
 COLOURSCALE = "Viridis"
-#: Where the camera looks from at first, in the scene's own units.
-CAMERA = {"eye": {"x": 1.5, "y": 1.5, "z": 0.6}}
+#: The page's player: from Play on, the frame shown is the one of the time elapsed since
+#: (wall clock), each drawn when the last is done, so that the run plays at real speed
+#: however long a frame takes to draw (frames are dropped, never slowed); Pause stops
+#: it, and the slider's frame is where the next Play starts. TIMES are the frames' times.
+PLAYER = """
+var gd = document.getElementById('{plot_id}'), times = TIMES, playing = false, busy = false;
+var current = function () { return gd._fullLayout.sliders[0].active || 0; };
+var at = function (t) { var lo = 0, hi = times.length - 1; while (lo < hi) { var m = (lo + hi + 1) >> 1; if (times[m] <= t) lo = m; else hi = m - 1; } return lo; };
+var show = function (k) {
+  busy = true;
+  Plotly.animate(gd, [String(k)], {frame: {duration: 0, redraw: true}, transition: {duration: 0}, mode: 'immediate'})
+    .then(function () { busy = false; }, function () { busy = false; });
+};
+var tick = function (start, from) {
+  return function step(now) {
+    if (!playing) return;
+    var k = at(times[from] + (now - start) / 1000);
+    if (!busy && k !== current()) show(k);
+    if (k >= times.length - 1 && !busy) { playing = false; return; }
+    requestAnimationFrame(step);
+  };
+};
+gd.on('plotly_buttonclicked', function (e) {
+  if (e.button.label === 'Play' && !playing) {
+    playing = true;
+    var from = current() >= times.length - 1 ? 0 : current();
+    requestAnimationFrame(tick(performance.now(), from));
+  } else if (e.button.label === 'Pause') { playing = false; }
+});
+"""
+#: How far (horizontally) and how high the camera of a run's page stands, in the scene's units.
+DISTANCE, HEIGHT = 2.0, 1.0
 #: The chain's height over its width on screen without the arm, which shows the true scale.
 TALL = 1.6
 
@@ -43,8 +74,9 @@ def write_html(scene: Scene, path: str | os.PathLike[str]) -> str:
 
     # Built as plain dicts and written unvalidated: validating thousands of frames as
     # plotly's objects takes five times as long as writing them.
+    player = PLAYER.replace("TIMES", json.dumps([round(float(t), 6) for t in scene.t]))
     pio.write_html(figure(scene), str(path), validate=False, include_plotlyjs=True, full_html=True, auto_play=False,
-                   config={"displaylogo": False, "responsive": True})
+                   config={"displaylogo": False, "responsive": True}, post_script=player)
     return str(path)
 
 
@@ -114,20 +146,24 @@ def _axes(scene: Scene) -> dict[str, Any]:
     """Axes in m; the true scale with the arm, the chain stretched sideways without it."""
     names = {f"{c}axis": {"title": {"text": f"{c} (m)"}} for c in "xyz"}
     if scene.arm is not None:
-        return {**names, "aspectmode": "data", "camera": CAMERA}
+        return {**names, "aspectmode": "data", "camera": _camera(scene)}
     points = np.concatenate([k.nodes.reshape(-1, 3) for k in scene.tracks])
     span = np.nanmax(points, axis=0) - np.nanmin(points, axis=0)
     width = max(float(span[0]), float(span[1]), 1e-6)
-    return {**names, "aspectmode": "manual", "aspectratio": {"x": float(span[0]) / width, "y": float(span[1]) / width, "z": TALL}, "camera": CAMERA}
+    return {**names, "aspectmode": "manual", "aspectratio": {"x": float(span[0]) / width, "y": float(span[1]) / width, "z": TALL}, "camera": _camera(scene)}
+
+
+def _camera(scene: Scene) -> dict[str, Any]:
+    """The first frame seen square enough to its plane to show its lobes."""
+    a = np.radians(scene.facing(0))
+    return {"eye": {"x": DISTANCE * float(np.cos(a)), "y": DISTANCE * float(np.sin(a)), "z": HEIGHT}}
 
 
 def _buttons(scene: Scene) -> dict[str, Any]:
-    """Play at real speed from the current frame, and pause."""
-    ms = 1e3 * float(np.median(np.diff(scene.t))) if len(scene.t) > 1 else 40.0
-    play = {"frame": {"duration": ms, "redraw": True}, "fromcurrent": True, "transition": {"duration": 0}, "mode": "immediate"}
-    pause = {"frame": {"duration": 0, "redraw": False}, "mode": "immediate", "transition": {"duration": 0}}
+    """Play and Pause, which call nothing in plotly themselves: the page's player
+    (:data:`PLAYER`) answers them."""
     return {"type": "buttons", "direction": "left", "x": 0.02, "y": 0.02, "xanchor": "left", "yanchor": "bottom", "showactive": False,
-            "buttons": [{"label": "Play", "method": "animate", "args": [None, play]}, {"label": "Pause", "method": "animate", "args": [[None], pause]}]}
+            "buttons": [{"label": "Play", "method": "skip", "args": [None]}, {"label": "Pause", "method": "skip", "args": [None]}]}
 
 
 def _slider(scene: Scene) -> dict[str, Any]:

@@ -88,6 +88,17 @@ class Scene:
             raise ValueError(f"time = {time:g} s is outside the run, which goes from {t0:g} to {t1:g} s")
         return max(int(np.searchsorted(self.t, time + 1e-9)) - 1, 0)
 
+    def facing(self, k: int) -> float:
+        """The azimuth (degrees) a camera looks from at frame ``k``: 25 degrees off square
+        to the plane through the axis and the first chain's node farthest from it, so that
+        a planar shape shows its lobes (45 where the frame has no shape)."""
+        x = self.tracks[0].nodes[k]
+        radius = np.hypot(x[:, 0], x[:, 1])
+        if not np.isfinite(radius).any():
+            return 45.0
+        far = int(np.nanargmax(radius))
+        return float(np.degrees(np.arctan2(x[far, 1], x[far, 0]))) - 65.0
+
     @cached_property
     def controls(self) -> NDArray[np.float64]:
         """The top's ``(r, omega, h)`` at each frame, from the first track's top node: its

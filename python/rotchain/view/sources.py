@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from collections.abc import Sequence
 from typing import Union
 
@@ -21,6 +22,7 @@ from ..robot.arm.arm import Arm
 from ..robot.arm.export import Exported, read_joint_trajectory
 from ..robot.arm.joint_trajectory import JointTrajectory
 from ..simulation.planar_modes import planar_modes
+from ..simulation.ensemble import Ensemble
 from ..simulation.simulator import Simulation
 from ..stability.atlas import Atlas
 from .scene import COLOURS, FPS, MAX_FRAMES, Scene, Track, side_by_side, thinned
@@ -32,13 +34,14 @@ Run = Union[Simulation, HeldRun, Plan]
 PLAN_LINKS = 40
 
 
-def scene(runs: Run | Sequence[Run], *, chain: Chain | None = None, colour: str = "tension", joints: JointTrajectory | Exported | None = None,
+def scene(runs: Run | Ensemble | Sequence[Run], *, chain: Chain | None = None, colour: str = "tension", joints: JointTrajectory | Exported | None = None,
           fps: float = FPS, max_frames: int = MAX_FRAMES, side: bool = False) -> Scene:
-    """The scene of one run or several of the same times (an ensemble's, overlaid or,
-    with ``side``, side by side): simulations, closed-loop runs or plans, their chains
+    """The scene of one run or several of the same times (an ensemble's, or its kept
+    frames, overlaid or, with ``side``, side by side): simulations, closed-loop runs or
+    plans, their chains
     coloured by ``colour`` (a key of :data:`~rotchain.view.scene.COLOURS`; ``distance``
     needs a closed-loop run's steady shape), tensions for ``chain`` (by default a plan's
-    own, else the paper's), with the arm of ``joints``, thinned to ``fps`` frames a
+    own, an ensemble's drawn chains, else the paper's), with the arm of ``joints``, thinned to ``fps`` frames a
     second and at most ``max_frames``.
 
     >>> import rotchain
@@ -49,16 +52,34 @@ def scene(runs: Run | Sequence[Run], *, chain: Chain | None = None, colour: str 
     >>> len(s.t), s.step, s.tracks[0].nodes.shape, s.captions()[0].split(" · ")[1]
     (26, 4, (26, 11, 3), '0 crossings, 1 lobes')
     """
-    runs = list(runs) if isinstance(runs, Sequence) else [runs]
+    chains, runs = _runs(runs, chain)
     choice("colour", colour, tuple(COLOURS))
     count("max_frames", max_frames, 1)
-    if not runs:
-        raise ValueError("a view needs at least one run")
     t = _times(runs[0], fps)
     keep, step = thinned(t, fps, max_frames)
-    tracks = tuple(_track(run, t, keep, chain, colour, f"run {k + 1}" if len(runs) > 1 else "chain") for k, run in enumerate(runs))
+    tracks = tuple(_track(run, t, keep, c, colour, f"run {k + 1}" if len(runs) > 1 else "chain") for k, (run, c) in enumerate(zip(runs, chains)))
     arm = None if joints is None else arm_origins(joints, t[keep])
     return Scene(t[keep], side_by_side(tracks) if side else tracks, colour, arm, step, len(t))
+
+
+def _runs(runs: Run | Ensemble | Sequence[Run], chain: Chain | None) -> tuple[list[Chain], list[Run]]:
+    """The runs to show, each with the chain its tensions are read with: an ensemble's
+    kept simulations with the chains they drew."""
+    if isinstance(runs, Ensemble):
+        kept = [r for r in runs.runs if r.simulation is not None]
+        if not kept:
+            raise ValueError("the ensemble kept no frames of its runs: simulate it with frames=True")
+        nominal, sims = chain or Chain(), [r.simulation for r in kept if r.simulation is not None]
+        # Each run's timing stretches its windows: the runs are shown frame by frame over
+        # the frames they all have, at the first run's times.
+        n = min(len(sim.t) for sim in sims)
+        t = sims[0].t[:n]
+        cut = [replace(sim, t=t, positions=sim.positions[:n], crossings=sim.crossings[:n], lobes=sim.lobes[:n]) for sim in sims]
+        return [r.chain(nominal) for r in kept], list(cut)
+    listed = list(runs) if isinstance(runs, Sequence) else [runs]
+    if not listed:
+        raise ValueError("a view needs at least one run")
+    return [chain or Chain()] * len(listed), listed
 
 
 def _times(run: Run, fps: float) -> NDArray[np.float64]:
@@ -71,16 +92,16 @@ def _times(run: Run, fps: float) -> NDArray[np.float64]:
     return np.linspace(tt[0], tt[-1], max(2, int(np.ceil((tt[-1] - tt[0]) * fps)) + 1))
 
 
-def _track(run: Run, t: NDArray[np.float64], keep: NDArray[np.int64], chain: Chain | None, colour: str, name: str) -> Track:
+def _track(run: Run, t: NDArray[np.float64], keep: NDArray[np.int64], chain: Chain, colour: str, name: str) -> Track:
     if isinstance(run, Plan):
         return plan_track(run, t[keep], colour, name)
     if len(run.t) != len(t) or not np.allclose(run.t, t):
         raise ValueError(f"the runs of a view must share their frame times: {len(run.t)} frames against {len(t)}")
     if isinstance(run, HeldRun):
-        return held_track(run, keep, chain or Chain(), colour, name)
+        return held_track(run, keep, chain, colour, name)
     if colour == "distance":
         raise ValueError("colour = 'distance' needs a steady shape per frame, which a simulation does not keep; colour it by 'tension'")
-    return Track(name, run.positions[keep], node_values(link_tensions(run.t, run.positions, chain or Chain(), keep)), None,
+    return Track(name, run.positions[keep], node_values(link_tensions(run.t, run.positions, chain, keep)), None,
                  run.crossings[keep], run.lobes[keep])
 
 
