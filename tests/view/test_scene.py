@@ -161,3 +161,18 @@ def test_an_ensembles_kept_runs_are_shown_frame_by_frame_with_their_drawn_chains
     assert [c.density for c in chains] == [r.draw.model.chain.density for r in ensemble.runs] and len({c.density for c in chains}) == 3
     with pytest.raises(ValueError, match="kept no frames"):
         scene(rotchain.simulate_ensemble(model, q, trajectory, runs=2, windows=[(0.0, 1.0)]))
+
+
+def test_a_joint_trajectory_alone_is_the_arm_on_the_tools_circle(joints, tmp_path):
+    from rotchain.view.page import figure
+    from rotchain.view.still import write_png
+
+    s = scene(joints)
+    assert s.tracks == () and s.arm.shape[1:] == (8, 3) and s.t[-1] == pytest.approx(joints.t[-1])
+    tool = joints.tool_positions - joints.fixed_end
+    r = np.interp(s.t, joints.t, np.hypot(tool[:, 0], tool[:, 1]))
+    assert np.allclose(s.controls[:, 0], r, atol=1e-4) and "the arm alone" in s.captions()[0]
+    assert {t["name"] for t in figure(s)["data"]} >= {"VS-060", "the top's circle", "axis"}
+    assert write_png(s, tmp_path / "arm.png", 1.0).endswith("arm.png")
+    with pytest.raises(ValueError, match="alone or as the joints of a run"):
+        scene(joints, joints=joints)

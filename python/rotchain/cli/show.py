@@ -69,13 +69,14 @@ def _runs(args: argparse.Namespace, sources: list[Any]) -> None:
     from ..view.still import write_png
 
     joints = read_joint_trajectory(args.joints) if args.joints else None
-    if any(isinstance(s, Exported) for s in sources):
-        raise ValueError("a joint trajectory is drawn with a run or a plan: give it as --joints beside the run's file")
-    view = scene(sources, chain=chain(args), colour=args.colour, joints=joints, fps=args.fps, side=args.side_by_side)
+    alone = len(sources) == 1 and isinstance(sources[0], Exported)
+    if not alone and any(isinstance(s, Exported) for s in sources):
+        raise ValueError("a joint trajectory is drawn alone or with a run or a plan: give it as --joints beside the run's file")
+    view = scene(sources[0] if alone else sources, chain=chain(args), colour=args.colour, joints=joints, fps=args.fps, side=args.side_by_side)
     write_html(view, args.output)
     if args.png:
         write_png(view, args.png, args.time)
     elif args.time is not None:
         view.frame(args.time)
-    print(f"{len(view.tracks)} run{'s' if len(view.tracks) > 1 else ''} over {view.t[-1] - view.t[0]:.2f} s: {view.decimation()}"
-          + (", with the VS-060" if joints is not None else ""))
+    what = f"{len(view.tracks)} run{'s' if len(view.tracks) > 1 else ''}" if view.tracks else "the VS-060 alone"
+    print(f"{what} over {view.t[-1] - view.t[0]:.2f} s: {view.decimation()}" + (", with the VS-060" if joints is not None else ""))

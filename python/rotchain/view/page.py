@@ -15,6 +15,7 @@ import os
 from typing import Any
 
 import numpy as np
+
 from .scene import Scene
 
 #: The traces' names: static first, then per frame.
@@ -94,8 +95,8 @@ def figure(scene: Scene) -> dict[str, Any]:
 
 def _still(scene: Scene) -> list[dict[str, Any]]:
     """The axis and the fixed end."""
-    top = max(float(np.nanmax(k.nodes[..., 2])) for k in scene.tracks)
-    low = min(0.0, min(float(np.nanmin(k.nodes[..., 2])) for k in scene.tracks))
+    z = scene.points()[:, 2]
+    top, low = float(np.nanmax(z)), min(0.0, float(np.nanmin(z)))
     axis = _line([0.0, 0.0], [0.0, 0.0], [low - 0.05 * (top - low), top + 0.1 * (top - low)], mode="lines", name=NAMES["axis"],
                  line={"color": "grey", "width": 3, "dash": "dash"}, hoverinfo="skip")
     end = _line([0.0], [0.0], [0.0], mode="markers", name=NAMES["fixed_end"], marker={"size": 6, "color": "black", "symbol": "diamond"})
@@ -110,7 +111,7 @@ def _line(x: Any, y: Any, z: Any, **style: Any) -> dict[str, Any]:
 
 def _moving(scene: Scene, k: int) -> list[dict[str, Any]]:
     """The traces of frame ``k``: each chain and its markers, the top's circle, the arm."""
-    lo, hi = _range(scene)
+    lo, hi = scene.value_range
     out = []
     for i, track in enumerate(scene.tracks):
         x = track.nodes[k]
@@ -136,18 +137,12 @@ def _circle(scene: Scene, k: int) -> dict[str, Any]:
     return _line(r * np.cos(a), r * np.sin(a), np.full(61, h), mode="lines", name=NAMES["circle"], line={"color": "steelblue", "width": 2}, hoverinfo="skip")
 
 
-def _range(scene: Scene) -> tuple[float, float]:
-    values = np.concatenate([k.value.ravel() for k in scene.tracks])
-    values = values[np.isfinite(values)]
-    return (float(values.min()), float(values.max())) if values.size else (0.0, 1.0)
-
-
 def _axes(scene: Scene) -> dict[str, Any]:
     """Axes in m; the true scale with the arm, the chain stretched sideways without it."""
     names = {f"{c}axis": {"title": {"text": f"{c} (m)"}} for c in "xyz"}
     if scene.arm is not None:
         return {**names, "aspectmode": "data", "camera": _camera(scene)}
-    points = np.concatenate([k.nodes.reshape(-1, 3) for k in scene.tracks])
+    points = scene.points()
     span = np.nanmax(points, axis=0) - np.nanmin(points, axis=0)
     width = max(float(span[0]), float(span[1]), 1e-6)
     return {**names, "aspectmode": "manual", "aspectratio": {"x": float(span[0]) / width, "y": float(span[1]) / width, "z": TALL}, "camera": _camera(scene)}
@@ -167,7 +162,8 @@ def _buttons(scene: Scene) -> dict[str, Any]:
 
 
 def _slider(scene: Scene) -> dict[str, Any]:
-    """One step per frame, its label the time; only the current one is written out."""
+    """One step per frame, labelled by its time; the labels are hidden and the current
+    one is written above the slider."""
     go_to = {"frame": {"duration": 0, "redraw": True}, "mode": "immediate", "transition": {"duration": 0}}
     steps = [{"method": "animate", "label": f"{t:.2f} s", "args": [[str(k)], go_to]} for k, t in enumerate(scene.t)]
     return {"active": 0, "steps": steps, "x": 0.15, "len": 0.8, "y": 0.0, "yanchor": "bottom", "ticklen": 0, "tickcolor": "rgba(0,0,0,0)", "font": {"color": "rgba(0,0,0,0)"},

@@ -40,11 +40,6 @@ class Track:
     crossings: NDArray[np.int64]
     lobes: NDArray[np.int64]
 
-    def taken(self, keep: NDArray[np.int64]) -> Track:
-        """The track at the frames ``keep``."""
-        markers = None if self.markers is None else self.markers[keep]
-        return Track(self.name, self.nodes[keep], self.value[keep], markers, self.crossings[keep], self.lobes[keep])
-
     def shifted(self, offset: NDArray[np.float64]) -> Track:
         """The track moved by ``offset`` (m), to stand beside another."""
         markers = None if self.markers is None else self.markers + offset
@@ -69,8 +64,8 @@ class Scene:
     def __post_init__(self) -> None:
         if len(self.t) == 0:
             raise ValueError("the run is empty: it has no frames to show")
-        if not self.tracks:
-            raise ValueError("a view needs at least one run")
+        if not self.tracks and self.arm is None:
+            raise ValueError("a view needs at least one run or a joint trajectory")
         if any(len(k.nodes) != len(self.t) for k in self.tracks) or (self.arm is not None and len(self.arm) != len(self.t)):
             raise ValueError(f"the runs of a view must share its {len(self.t)} frames")
 
@@ -91,8 +86,9 @@ class Scene:
     def facing(self, k: int) -> float:
         """The azimuth (degrees) a camera looks from at frame ``k``: 25 degrees off square
         to the plane through the axis and the first chain's node farthest from it, so that
-        a planar shape shows its lobes (45 where the frame has no shape)."""
-        x = self.tracks[0].nodes[k]
+        a planar shape shows its lobes (the arm's tool point without a chain; 45 where the
+        frame has no shape)."""
+        x = self.tracks[0].nodes[k] if self.tracks else self.arm[k, -1:]  # type: ignore[index]
         radius = np.hypot(x[:, 0], x[:, 1])
         if not np.isfinite(radius).any():
             return 45.0
@@ -100,22 +96,41 @@ class Scene:
         return float(np.degrees(np.arctan2(x[far, 1], x[far, 0]))) - 65.0
 
     @cached_property
+    def value_range(self) -> tuple[float, float]:
+        """The smallest and largest colour value of all tracks and frames (0 to 1 where
+        none is finite): one colour scale for the whole view."""
+        values = np.concatenate([k.value.ravel() for k in self.tracks] + [np.zeros(0)])
+        values = values[np.isfinite(values)]
+        return (float(values.min()), float(values.max())) if values.size else (0.0, 1.0)
+
+    @cached_property
     def controls(self) -> NDArray[np.float64]:
-        """The top's ``(r, omega, h)`` at each frame, from the first track's top node: its
-        distance from the axis (m), its turning rate about it (rad/s) and its height (m)."""
-        top = self.tracks[0].nodes[:, -1]
+        """The top's ``(r, omega, h)`` at each frame, from the first track's top node (the
+        arm's tool point without a chain): its distance from the axis (m), its turning
+        rate about it (rad/s) and its height (m)."""
+        top = self.tracks[0].nodes[:, -1] if self.tracks else self.arm[:, -1]  # type: ignore[index]
         angle = np.unwrap(np.arctan2(top[:, 1], top[:, 0]))
         omega = np.gradient(angle, self.t) if len(self.t) > 1 else np.zeros(1)
         return np.stack([np.hypot(top[:, 0], top[:, 1]), omega, top[:, 2]], axis=1)
 
     def captions(self) -> list[str]:
         """At each frame: the time, the first track's mode and the controls."""
-        track, controls = self.tracks[0], self.controls
         out = []
-        for k, (r, omega, h) in enumerate(controls):
-            mode = f"{track.crossings[k]} crossings, {track.lobes[k]} lobes" if track.crossings[k] >= 0 else "no steady shape planned"
+        for k, (r, omega, h) in enumerate(self.controls):
+            mode = self._mode(k)
             out.append(f"t = {self.t[k]:.2f} s · {mode} · r = {1e3 * r:.1f} mm, omega = {omega:.2f} rad/s, h = {h:.3f} m")
         return out
+
+    def _mode(self, k: int) -> str:
+        if not self.tracks:
+            return "the arm alone"
+        track = self.tracks[0]
+        return f"{track.crossings[k]} crossings, {track.lobes[k]} lobes" if track.crossings[k] >= 0 else "no steady shape planned"
+
+    def points(self) -> NDArray[np.float64]:
+        """Every position the view draws, chains and arm, as rows (m)."""
+        parts = [k.nodes.reshape(-1, 3) for k in self.tracks] + ([self.arm.reshape(-1, 3)] if self.arm is not None else [])
+        return np.concatenate(parts)
 
     def decimation(self) -> str:
         """What was left out, in words."""

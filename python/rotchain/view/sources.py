@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import replace
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Union
 
 import numpy as np
@@ -34,15 +34,15 @@ Run = Union[Simulation, HeldRun, Plan]
 PLAN_LINKS = 40
 
 
-def scene(runs: Run | Ensemble | Sequence[Run], *, chain: Chain | None = None, colour: str = "tension", joints: JointTrajectory | Exported | None = None,
+def scene(runs: Run | Ensemble | Sequence[Run] | JointTrajectory | Exported, *, chain: Chain | None = None, colour: str = "tension", joints: JointTrajectory | Exported | None = None,
           fps: float = FPS, max_frames: int = MAX_FRAMES, side: bool = False) -> Scene:
-    """The scene of one run or several of the same times (an ensemble's, or its kept
-    frames, overlaid or, with ``side``, side by side): simulations, closed-loop runs or
-    plans, their chains
-    coloured by ``colour`` (a key of :data:`~rotchain.view.scene.COLOURS`; ``distance``
-    needs a closed-loop run's steady shape), tensions for ``chain`` (by default a plan's
-    own, an ensemble's drawn chains, else the paper's), with the arm of ``joints``, thinned to ``fps`` frames a
-    second and at most ``max_frames``.
+    """The scene of one run or several of the same times (an ensemble's kept frames, or a
+    list), overlaid or, with ``side``, side by side: simulations, closed-loop runs or
+    plans, their chains coloured by ``colour`` (a key of
+    :data:`~rotchain.view.scene.COLOURS`; ``distance`` needs a closed-loop run's steady
+    shape), the tensions read with ``chain`` (by default a plan's own, an ensemble's drawn
+    chains, else the paper's); with the arm of ``joints``; thinned to ``fps`` frames a
+    second and at most ``max_frames``. A joint trajectory alone is the arm without a chain.
 
     >>> import rotchain
     >>> q = rotchain.Chain().configuration(3.0, 2.0, 0.3)
@@ -52,14 +52,25 @@ def scene(runs: Run | Ensemble | Sequence[Run], *, chain: Chain | None = None, c
     >>> len(s.t), s.step, s.tracks[0].nodes.shape, s.captions()[0].split(" · ")[1]
     (26, 4, (26, 11, 3), '0 crossings, 1 lobes')
     """
-    chains, runs = _runs(runs, chain)
     choice("colour", colour, tuple(COLOURS))
     count("max_frames", max_frames, 1)
+    if isinstance(runs, (JointTrajectory, Exported)):
+        return _arm_alone(runs, joints, fps, max_frames)
+    chains, runs = _runs(runs, chain)
     t = _times(runs[0], fps)
     keep, step = thinned(t, fps, max_frames)
     tracks = tuple(_track(run, t, keep, c, colour, f"run {k + 1}" if len(runs) > 1 else "chain") for k, (run, c) in enumerate(zip(runs, chains)))
     arm = None if joints is None else arm_origins(joints, t[keep])
     return Scene(t[keep], side_by_side(tracks) if side else tracks, colour, arm, step, len(t))
+
+
+def _arm_alone(trajectory: JointTrajectory | Exported, joints: JointTrajectory | Exported | None, fps: float, max_frames: int) -> Scene:
+    """The arm following a joint trajectory with no run beside it, at ``fps``."""
+    if joints is not None:
+        raise ValueError("a joint trajectory is shown alone or as the joints of a run, not both")
+    t = np.linspace(trajectory.t[0], trajectory.t[-1], max(2, int(np.ceil((trajectory.t[-1] - trajectory.t[0]) * fps)) + 1))
+    keep, step = thinned(t, fps, max_frames)
+    return Scene(t[keep], (), "tension", arm_origins(trajectory, t[keep]), step, len(t))
 
 
 def _runs(runs: Run | Ensemble | Sequence[Run], chain: Chain | None) -> tuple[list[Chain], list[Run]]:
