@@ -7,7 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
-from rotchain.view import scene
+import rotchain
+from rotchain.view import scene, write_atlas_html
 from rotchain.view.page import NAMES, write_html
 
 sync_api = pytest.importorskip("playwright.sync_api")
@@ -20,7 +21,10 @@ PLOT = "document.querySelector('.js-plotly-plot')"
 @pytest.fixture(scope="module")
 def page(tmp_path_factory, held_run, plan, joints):
     folder = tmp_path_factory.mktemp("page")
-    paths = write_html(scene(held_run), folder / "held.html"), write_html(scene(plan, joints=joints), folder / "arm.html")
+    model = rotchain.LumpedModel(rotchain.Chain(), links=10)
+    atlas = rotchain.sweep(model, np.linspace(1, 40, 8), np.linspace(0.5, 21, 6), np.linspace(0.01, 0.99, 6), progress=False)
+    paths = (write_html(scene(held_run), folder / "held.html"), write_html(scene(plan, joints=joints), folder / "arm.html"),
+             write_atlas_html(atlas, folder / "atlas.html", plan))
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
         context = browser.new_context(offline=True, viewport={"width": 1100, "height": 800})
@@ -80,3 +84,14 @@ def test_play_runs_at_real_speed_and_pause_stops_it(page):
     assert elapsed - 0.5 <= t <= elapsed + 0.05 and played > 0
     tab.wait_for_timeout(500)
     assert _state(tab) == [played, caption]
+
+
+def test_the_atlas_page_has_its_regions_and_its_slider_moves_the_slice(page):
+    tab = page(2)
+    names = tab.evaluate(f"{PLOT}.data.map(d => d.name)")
+    assert "plan" in names and "lambda_max slice" in names and any(n.startswith("stable, open loop: ") for n in names)
+    first = tab.evaluate(f"{PLOT}._fullData.find(d => d.type === 'surface').x[0][0]")
+    rail = tab.locator(".slider-rail-rect").bounding_box()
+    tab.mouse.click(rail["x"] + 0.9 * rail["width"], rail["y"] + rail["height"] / 2)
+    tab.wait_for_timeout(500)
+    assert tab.evaluate(f"{PLOT}._fullData.find(d => d.type === 'surface').x[0][0]") > first
