@@ -19,18 +19,19 @@ PLOT = "document.querySelector('.js-plotly-plot')"
 
 
 @pytest.fixture(scope="module")
-def page(tmp_path_factory, held_run, plan, joints):
+def page(tmp_path_factory, held_run, plan):
     folder = tmp_path_factory.mktemp("page")
     model = rotchain.LumpedModel(rotchain.Chain(), links=10)
     atlas = rotchain.sweep(model, np.linspace(1, 40, 8), np.linspace(0.5, 21, 6), np.linspace(0.01, 0.99, 6), progress=False)
-    paths = (write_html(scene(held_run), folder / "held.html"), write_html(scene(plan, joints=joints), folder / "arm.html"),
-             write_atlas_html(atlas, folder / "atlas.html", plan))
+    paths = {"held": write_html(scene(held_run), folder / "held.html"), "atlas": write_atlas_html(atlas, folder / "atlas.html", plan)}
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
         context = browser.new_context(offline=True, viewport={"width": 1100, "height": 800})
         tab = context.new_page()
 
-        def open_page(k):
+        def open_page(k, view=None):
+            if view is not None:
+                paths[k] = write_html(view, folder / f"{k}.html")
             tab.goto(f"file://{paths[k]}")
             tab.wait_for_function(f"{PLOT} && {PLOT}._fullLayout && {PLOT}._fullLayout.scene")
             tab.wait_for_timeout(300)
@@ -44,15 +45,17 @@ def _state(tab):
     return tab.evaluate(f"[{PLOT}._fullLayout.sliders[0].active, {PLOT}._fullLayout.title.text]")
 
 
-def test_the_scene_has_its_objects(page, joints):
-    tab = page(0)
-    names = tab.evaluate(f"{PLOT}.data.map(d => d.name)")
+def test_the_scene_has_its_objects(page):
+    names = page("held").evaluate(f"{PLOT}.data.map(d => d.name)")
     assert {NAMES["axis"], NAMES["fixed_end"], "chain", NAMES["markers"], NAMES["circle"]} <= set(names)
-    assert NAMES["arm"] in page(1).evaluate(f"{PLOT}.data.map(d => d.name)")
+
+
+def test_the_scene_has_the_arm(page, plan, joints):
+    assert NAMES["arm"] in page("arm", scene(plan, joints=joints)).evaluate(f"{PLOT}.data.map(d => d.name)")
 
 
 def test_the_slider_moves_the_chain_and_the_pixels_change(page):
-    tab = page(0)
+    tab = page("held")
     before, caption = _state(tab)
     first = tab.screenshot()
     rail = tab.locator(".slider-rail-rect").bounding_box()
@@ -69,7 +72,7 @@ def test_the_slider_moves_the_chain_and_the_pixels_change(page):
 
 
 def test_play_runs_at_real_speed_and_pause_stops_it(page):
-    tab = page(0)
+    tab = page("held")
     tab.evaluate(f"window.clicks = []; {PLOT}.on('plotly_buttonclicked', e => window.clicks.push(performance.now()))")
     tab.get_by_text("Play", exact=True).click()
     tab.wait_for_timeout(1000)
@@ -87,7 +90,7 @@ def test_play_runs_at_real_speed_and_pause_stops_it(page):
 
 
 def test_the_atlas_page_has_its_regions_and_its_slider_moves_the_slice(page):
-    tab = page(2)
+    tab = page("atlas")
     names = tab.evaluate(f"{PLOT}.data.map(d => d.name)")
     assert "plan" in names and "lambda_max slice" in names and any(n.startswith("stable, open loop: ") for n in names)
     first = tab.evaluate(f"{PLOT}._fullData.find(d => d.type === 'surface').x[0][0]")

@@ -25,8 +25,9 @@ def steady_nodes(chain, q, links, t):
 
 
 @pytest.mark.parametrize("links", [10, 20, 40])
-def test_the_tension_read_off_a_steady_rotation_is_the_continuous_chains(chain, links):
-    q = chain.configuration(11.0, 1.0, 0.6)
+@pytest.mark.parametrize("shape", [(11.0, 1.0, 0.6), (3.0, 2.0, 0.3)], ids=["S", "bow"])
+def test_the_tension_read_off_a_steady_rotation_is_the_continuous_chains(chain, links, shape):
+    q = chain.configuration(*shape)
     t = np.linspace(0.0, 1.0, 101)
     T = link_tensions(t, steady_nodes(chain, q, links, t), chain)
     s = np.linspace(0.0, chain.length, links + 1)
@@ -37,7 +38,6 @@ def test_the_tension_read_off_a_steady_rotation_is_the_continuous_chains(chain, 
 
 def test_the_tension_converges_at_second_order_in_the_frames_step(chain):
     q = chain.configuration(3.0, 2.0, 0.3)
-    s = np.linspace(0.0, chain.length, 41)
     errors = []
     for dt in (0.04, 0.02, 0.01):
         t = np.arange(0.0, 1.0 + dt / 2, dt)

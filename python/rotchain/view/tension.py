@@ -7,11 +7,10 @@ tensions that best balance each free node's mass times its acceleration against 
 ``e_i`` is link ``i``'s unit vector from node ``i - 1`` to node ``i`` and ``m = mu L / N``
 the lumped node mass; the accelerations are second differences of the frames, and the
 air's force, a fraction of a percent of the tension at the paper's speeds, is left out.
-On a steady shape the estimate is the continuous chain's tension to the lumping's
-``O(1/N^2)`` and the second differences' ``(omega dt)^2 / 12`` (tested against
-:attr:`rotchain.Configuration.tension`). The tensions' common level is seen through the
-chain's curvature alone: the more links and the straighter the chain, the less it is
-determined.
+On the continuous chain's steady shapes turning rigidly the estimate is within 0.5 % of
+:attr:`rotchain.Configuration.tension` at 10 to 40 links, its error falling as the square
+of the time between frames (both tested). The tensions' common level is seen through the
+chain's curvature alone: the straighter the chain, the less it is determined.
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ from numpy.typing import NDArray
 
 from ..kinematics.chain import Chain
 
-#: The ridge on the least-squares problem, relative to its mean diagonal.
+#: The ridge on the least-squares problem, relative to the trace of its normal matrix.
 RIDGE = 1e-12
 
 
@@ -49,8 +48,9 @@ def link_tensions(t: NDArray[np.float64], positions: NDArray[np.float64], chain:
     rhs = chain.density * chain.length / links * (a[:, 1:-1] - np.array([0.0, 0.0, -sigma * chain.g]))
     d = np.diff(positions[at], axis=1)
     e = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    # Node i's equation, T_i e_i - T_{i-1} e_{i-1} = rhs_i: link k (nodes k, k + 1) is in
-    # node k's (k >= 1) and node k + 1's (k <= N - 2); the normal equations are tridiagonal.
+    # Counting links from 0 here (link k joins nodes k and k + 1), node i's equation is
+    # T_i e_i - T_{i-1} e_{i-1} = rhs_i: link k is in node k's (k >= 1) and node k + 1's
+    # (k <= N - 2), and the normal equations are tridiagonal.
     k = np.arange(links)
     normal = np.zeros((len(at), links, links))
     normal[:, k, k] = (k >= 1).astype(float) + (k <= links - 2)
