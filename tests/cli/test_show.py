@@ -49,3 +49,10 @@ def test_what_cannot_be_shown_is_a_clear_error(files, capsys, argv, message):
     paths = [str(files / a) if a.endswith((".npz", ".h5", ".txt")) else a for a in argv]
     assert main(["show", *paths, "-o", str(files / "bad.html")]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_an_ensemble_is_drawn_side_by_side(files, capsys):
+    page = files / "ensemble.html"
+    assert main(["simulate", str(files / "plan.json"), "--runs", "3", "--uncertainty", "default", "-o", str(files / "ens.npz"), "--view", str(page)]) == 0
+    out = capsys.readouterr().out
+    assert f"written: {page} (3 runs side by side over the goal" in out and page.stat().st_size > 3e6

@@ -92,10 +92,14 @@ def test_times_outside_the_run_and_empty_runs_are_refused(bow_run):
 
 
 def test_several_runs_overlay_or_stand_side_by_side(bow_run, held_run):
-    both = scene([bow_run, bow_run], side=True)
-    a, b = both.tracks
-    assert (a.name, b.name) == ("run 1", "run 2")
-    assert np.allclose(b.nodes[..., 1] - a.nodes[..., 1], b.nodes[0, 0, 1]) and b.nodes[0, 0, 1] > 3 * 0.05
+    four = scene([bow_run] * 4, side=True)
+    a, b, c, d = four.tracks
+    assert [k.name for k in four.tracks] == ["run 1", "run 2", "run 3", "run 4"]
+    # On a 2 x 2 grid, each fixed end three reaches and 5 cm from the next.
+    ends = np.array([k.nodes[0, 0] for k in four.tracks])
+    reach = np.hypot(bow_run.positions[..., 0], bow_run.positions[..., 1]).max()
+    assert np.allclose(ends, (3 * reach + 0.05) * np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]))
+    assert np.allclose(d.nodes - ends[3], a.nodes)
     with pytest.raises(ValueError, match="share their frame times"):
         scene([bow_run, held_run])
 

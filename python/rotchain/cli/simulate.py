@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from ..lumped.friction import JointFriction
     from ..planning.plans import Plan
     from ..robot.trajectory import Trajectory
+    from ..simulation.ensemble import Ensemble
     from ..simulation.holds import Hold
     from ..simulation.simulator import Simulation
 
@@ -54,6 +55,8 @@ def options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--output-dt", type=POSITIVE, default=0.02, help="seconds between saved frames")
     p.add_argument("-o", "--output", default="run.npz", help="run file (.npz; default run.npz)")
     p.add_argument("--figures", metavar="DIR")
+    p.add_argument("--view", metavar="FILE", help="with --runs: the ensemble's runs side by side in 3-D on one HTML page (the view extra): "
+                                                  "their final holds, or for a plan made with feedback every run that was not lost")
     p.add_argument("--controller", metavar="FILE", help="hold the configuration of a controller file from rotchain control instead, with its loop closed")
     p.add_argument("--hold", type=POSITIVE, default=60.0, metavar="SECONDS", help="with --controller: how long to hold it (default 60 s)")
     p.add_argument("--arm", choices=ARMS, help="with --controller or a plan made with feedback: also this arm following the corrected path, joint by joint against its limits (the arm extra); "
@@ -159,6 +162,9 @@ def _tracked(args: argparse.Namespace, p: Plan) -> int:
         runs = track_ensemble(schedule, p.trajectory, args.runs, drawn or Uncertainty.none(), friction=friction, output_dt=args.output_dt)
         good = sum(r is not None and settled(r, schedule.model.chain, goal, hold) for r in runs)
         print(f"{good} of {args.runs} runs in rotchain over {'the nominal model' if drawn is None else 'the uncertainty'} end in the goal mode, held")
+        whole = [r for r in runs if r is not None and r.lost is None]
+        if args.view and whole:
+            _ensemble_view(args.view, whole, schedule.model, f"the plan ({args.runs - len(whole)} lost runs left out)")
     if args.robustness:
         _tracked_robustness(args, schedule, p.trajectory, goal, hold)
     return 0 if ok else 1
@@ -233,16 +239,27 @@ def _ensemble(args: argparse.Namespace, model: LumpedModel, start: Configuration
     """Judges the final hold by an ensemble of perturbed runs of the same trajectory, with
     the same friction between the links as the single run, over the model's uncertainty
     at the scale asked for."""
-    from ..simulation.verdicts import MODE_SHARE, NEAR, verdict
+    from ..simulation.verdicts import MODE_SHARE, NEAR, judged_ensemble
 
     label, t0, t1, goal = holds[-1]
     assert goal is not None  # the final hold, a plan's or the experiment's, has its configuration
     drawn = uncertainty(args.uncertainty)
-    v = verdict(model, start, traj, goal, (t0, t1), args.runs, friction=friction, uncertainty=drawn, client=dask)
+    v, ens = judged_ensemble(model, start, traj, goal, (t0, t1), args.runs, friction=friction, uncertainty=drawn, client=dask)
+    if args.view and ens is not None:
+        _ensemble_view(args.view, ens, model, f"the {label}")
     over = "the nominal model" if drawn is None else f"the model's uncertainty at {args.uncertainty:g} times the default"
     print(f"ensemble of {v.runs} perturbed runs over {over} ({v.links} links nominal): {v.success:.0%} settle in the {label} "
           f"(in its mode {MODE_SHARE:.0%} of the time, within {NEAR:.0%} of its radius at the median), {v.held:.0%} hold its mode; "
           f"median distance {v.distance:.0%} of the radius")
+
+
+def _ensemble_view(path: str, runs: Ensemble | list[HeldRun], model: LumpedModel, what: str) -> None:
+    """The page of an ensemble's runs side by side."""
+    from ..view import scene, write_html
+
+    view = scene(runs, chain=model.chain, side=True)
+    write_html(view, path)
+    print(f"written: {path} ({len(view.tracks)} runs side by side over {what}, {view.decimation()})")
 
 
 def _robustness(args: argparse.Namespace, model: LumpedModel, start: Configuration | Sequence[float], traj: Trajectory, holds: list[Hold],

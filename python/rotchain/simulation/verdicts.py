@@ -93,14 +93,22 @@ def verdict(
     runs settle at the configuration ``goal`` (``(Lbar, Tbar, c)``; a run that drew its
     model, at its own configuration at the goal's controls) during the time ``window``
     (s) of the unperturbed trajectory."""
+    return judged_ensemble(model, start, trajectory, goal, window, runs, seed, threads, friction, uncertainty, client)[0]
+
+
+def judged_ensemble(model: LumpedModel, start: Configuration | Sequence[float], trajectory: Trajectory, goal: Sequence[float], window: tuple[float, float],
+                    runs: int, seed: int = 0, threads: int | None = None, friction: JointFriction | None = None, uncertainty: Uncertainty | None = None,
+                    client: Client | None = None) -> tuple[Verdict, Ensemble | None]:
+    """The :func:`verdict` and the ensemble it judged, its runs' frames in ``window``
+    (None where a run's integration broke down)."""
     try:
         ens = simulate_ensemble(model, start, trajectory, runs=runs, perturb=PERTURBATION, seed=seed, windows=[window], frames=True, threads=threads,
                                 friction=friction, uncertainty=uncertainty, client=client)
     except ConvergenceError:
         # A perturbed run the integrator cannot follow is no leg that settles robustly.
-        return Verdict(0.0, float("inf"), runs, model.links, 0.0)
+        return Verdict(0.0, float("inf"), runs, model.links, 0.0), None
     held, settled, distances = run_outcomes(model.chain, ens, model.chain.configuration(float(goal[0]), float(goal[1]), float(goal[2])), window)
-    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links, float(np.mean(held)))
+    return Verdict(float(np.mean(settled)), float(np.median(distances)), runs, model.links, float(np.mean(held))), ens
 
 
 def run_outcomes(chain: Chain, ens: Ensemble, goal: Configuration, window: tuple[float, float]) -> tuple[list[bool], list[bool], list[float]]:

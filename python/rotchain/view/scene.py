@@ -159,7 +159,8 @@ def thinned(t: NDArray[np.float64], fps: float = FPS, max_frames: int = MAX_FRAM
 
 
 def side_by_side(tracks: tuple[Track, ...]) -> tuple[Track, ...]:
-    """The tracks moved apart along ``y``, each by the widest one's reach and a half."""
+    """The tracks set apart on a square grid in ``x`` and ``y`` (the first at the axis),
+    three times the widest one's reach and 5 cm apart."""
     reach = max(float(np.nanmax(np.hypot(k.nodes[..., 0], k.nodes[..., 1]), initial=0.0)) for k in tracks)
-    gap = 3.0 * reach + 0.05
-    return tuple(k.shifted(np.array([0.0, gap * i, 0.0])) for i, k in enumerate(tracks))
+    gap, columns = 3.0 * reach + 0.05, math.ceil(math.sqrt(len(tracks)))
+    return tuple(k.shifted(gap * np.array([i % columns, i // columns, 0.0])) for i, k in enumerate(tracks))
