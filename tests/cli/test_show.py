@@ -34,14 +34,15 @@ def test_a_run_becomes_a_page_and_a_still(files, capsys):
 def test_runs_overlay_and_an_atlas_shows_a_plans_path(files, capsys):
     assert main(["show", str(files / "run.npz"), str(files / "run.npz"), "--side-by-side", "-o", str(files / "two.html")]) == 0
     assert "2 runs over" in capsys.readouterr().out
-    assert main(["show", str(files / "atlas.h5"), str(files / "plan.json"), "-o", str(files / "atlas.html")]) == 0
-    assert "in 3-D with the plan's path" in capsys.readouterr().out
+    still = files / "cube.png"
+    assert main(["show", str(files / "atlas.h5"), str(files / "plan.json"), "-o", str(files / "atlas.html"), "--png", str(still)]) == 0
+    assert "in 3-D with the plan's path" in capsys.readouterr().out and still.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.mark.parametrize("argv, message", [
     (["notes.txt"], "does not exist"),
     (["run.npz", "--time", "9"], "time = 9 s is outside the run, which goes from 0 to"),
-    (["atlas.h5", "--png", "x.png"], "an atlas's page has no frames in time"),
+    (["atlas.h5", "--time", "1"], "an atlas's page has no frames in time"),
     (["run.npz", "--colour", "distance"], "colour it by 'tension'"),
     (["atlas.h5", "atlas.h5"], "an atlas is shown alone or with one plan"),
 ])

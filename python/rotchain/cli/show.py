@@ -51,14 +51,17 @@ def run(args: argparse.Namespace) -> int:
 
 def _atlas(args: argparse.Namespace, atlases: list[Any], sources: list[Any]) -> None:
     from ..planning.plans import Plan
-    from ..view.atlas_view import write_atlas_html
+    from ..view.atlas_view import write_atlas_html, write_atlas_png
 
     plans = [s for s in sources if isinstance(s, Plan)]
     if len(atlases) > 1 or len(plans) + 1 != len(sources) or len(plans) > 1:
         raise ValueError("an atlas is shown alone or with one plan")
-    if args.png or args.joints:
-        raise ValueError("--png and --joints are for runs and plans; an atlas's page has no frames in time")
-    write_atlas_html(atlases[0], args.output, plans[0] if plans else None)
+    if args.joints or args.time is not None:
+        raise ValueError("--joints and --time are for runs and plans; an atlas's page has no frames in time")
+    plan = plans[0] if plans else None
+    write_atlas_html(atlases[0], args.output, plan)
+    if args.png:
+        write_atlas_png(atlases[0], args.png, plan)
     print(f"the atlas's {atlases[0].lambda_max.size} configurations in 3-D" + (" with the plan's path" if plans else ""))
 
 

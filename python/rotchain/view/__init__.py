@@ -11,10 +11,10 @@ that any browser opens offline (the ``view`` extra, plotly), and a frame as a st
 ('26 of 101 frames (one in 4)', 'tension (N)')
 """
 
-from .atlas_view import atlas_figure, write_atlas_html
+from .atlas_view import atlas_figure, write_atlas_html, write_atlas_png
 from .page import figure, write_html
 from .scene import COLOURS, FPS, MAX_FRAMES, Scene, Track
 from .sources import read, scene
 from .still import write_png
 
-__all__ = ["COLOURS", "FPS", "MAX_FRAMES", "Scene", "Track", "atlas_figure", "figure", "read", "scene", "write_atlas_html", "write_html", "write_png"]
+__all__ = ["COLOURS", "FPS", "MAX_FRAMES", "Scene", "Track", "atlas_figure", "figure", "read", "scene", "write_atlas_html", "write_atlas_png", "write_html", "write_png"]

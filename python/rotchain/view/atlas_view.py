@@ -1,7 +1,8 @@
 """The atlas in 3-D on a self-contained page: the stable region of the cube by mode as
 surfaces, open loop and, for an atlas with closed-loop verdicts, held by the loop; a
 plan's path through it; a slice of ``lambda_max`` at ``Lbar`` moved by a slider. Each
-surface is a legend entry that shows or hides it (the ``view`` extra)."""
+surface is a legend entry that shows or hides it (the ``view`` extra). And a still of
+the stable region, as see-through boxes of the grid (matplotlib)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..planning.plans import Plan
-from ..plots.style import mode_color
+from ..plots.style import DPI, mode_color, pyplot, save
 from ..stability.atlas import Atlas
 from .page import plotly
 
@@ -50,6 +51,39 @@ def atlas_figure(atlas: Atlas, plan: Plan | None = None) -> Any:
     fig.update_layout(title={"text": _title(atlas)}, scene={**axes, "aspectmode": "cube", "camera": CAMERA}, height=760, legend={"x": 0.0, "y": 0.9},
                       sliders=[{"steps": steps, "currentvalue": {"prefix": "slice at Lbar = "}, "x": 0.1, "len": 0.8}], margin={"l": 0, "r": 0, "t": 40, "b": 40})
     return fig
+
+
+def write_atlas_png(atlas: Atlas, path: str | os.PathLike[str], plan: Plan | None = None) -> str:
+    """A still of the atlas (matplotlib): its stable configurations as boxes of the grid
+    coloured by mode (axis crossings), see-through, with the plan's path; returns the path."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.patches import Patch
+
+    plt = pyplot()
+    fig = plt.figure(figsize=(7.5, 7.0), dpi=DPI)
+    ax = fig.add_subplot(projection="3d")
+    stable, modes = atlas.stable, np.unique(atlas.crossings[atlas.stable])
+    colours = np.zeros(stable.shape + (4,))
+    for k in modes:
+        colours[stable & (atlas.crossings == k)] = to_rgba(mode_color(int(k)), 0.35)
+    ax.voxels(*np.meshgrid(*(_edges(g) for g in (atlas.Lbar, atlas.Tbar, atlas.c)), indexing="ij"), stable, facecolors=colours)
+    handles = [Patch(color=mode_color(int(k)), alpha=0.5, label=f"stable, {int(k)} crossings") for k in modes]
+    if plan is not None and plan.trajectory is not None and plan.found:
+        tr = plan.trajectory
+        handles += ax.plot(tr["Lbar"], tr["Tbar"], tr["c"], color="black", lw=2.5, label="plan")
+    ax.set_xlabel("Lbar")
+    ax.set_ylabel("Tbar")
+    ax.set_zlabel("c")
+    ax.legend(handles=handles, loc="upper left", fontsize=8)
+    ax.set_title(_title(atlas), fontsize=9)
+    return save(fig, str(path))
+
+
+def _edges(centres: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The edges of the grid cells around ``centres``: halfway between them, and as far
+    beyond the ends."""
+    inner = 0.5 * (centres[1:] + centres[:-1])
+    return np.concatenate([[2 * centres[0] - inner[0]], inner, [2 * centres[-1] - inner[-1]]])
 
 
 def _regions(atlas: Atlas, mask: NDArray[np.bool_], label: str, grid: dict[str, NDArray[np.float32]], opacity: float, visible: Any) -> list[Any]:
