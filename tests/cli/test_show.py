@@ -57,3 +57,5 @@ def test_an_ensemble_is_drawn_side_by_side(files, capsys):
     assert main(["simulate", str(files / "plan.json"), "--runs", "3", "--uncertainty", "default", "-o", str(files / "ens.npz"), "--view", str(page)]) == 0
     out = capsys.readouterr().out
     assert f"written: {page} (3 runs side by side over the goal" in out and page.stat().st_size > 3e6
+    assert main(["simulate", str(files / "plan.json"), "--view", str(page)]) == 2
+    assert "--view draws the runs of an ensemble" in capsys.readouterr().err

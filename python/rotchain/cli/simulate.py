@@ -90,6 +90,8 @@ def run(args: argparse.Namespace) -> int:
     from ..lumped.friction import JointFriction
     from ..simulation.simulator import simulate
 
+    if args.view and (args.runs < 2 or args.robustness or args.controller):
+        raise ValueError("--view draws the runs of an ensemble of a plan or the paper's experiment: give --runs 2 or more, without --robustness or --controller")
     if args.controller:
         return _held(args)
 
@@ -165,6 +167,8 @@ def _tracked(args: argparse.Namespace, p: Plan) -> int:
         whole = [r for r in runs if r is not None and r.lost is None]
         if args.view and whole:
             _ensemble_view(args.view, whole, schedule.model, f"the plan ({args.runs - len(whole)} lost runs left out)")
+        elif args.view:
+            print(f"every run was lost: {args.view} not written")
     if args.robustness:
         _tracked_robustness(args, schedule, p.trajectory, goal, hold)
     return 0 if ok else 1
@@ -247,6 +251,8 @@ def _ensemble(args: argparse.Namespace, model: LumpedModel, start: Configuration
     v, ens = judged_ensemble(model, start, traj, goal, (t0, t1), args.runs, friction=friction, uncertainty=drawn, client=dask)
     if args.view and ens is not None:
         _ensemble_view(args.view, ens, model, f"the {label}")
+    elif args.view:
+        print(f"a run's integration broke down: {args.view} not written")
     over = "the nominal model" if drawn is None else f"the model's uncertainty at {args.uncertainty:g} times the default"
     print(f"ensemble of {v.runs} perturbed runs over {over} ({v.links} links nominal): {v.success:.0%} settle in the {label} "
           f"(in its mode {MODE_SHARE:.0%} of the time, within {NEAR:.0%} of its radius at the median), {v.held:.0%} hold its mode; "

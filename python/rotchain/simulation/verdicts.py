@@ -99,8 +99,9 @@ def verdict(
 def judged_ensemble(model: LumpedModel, start: Configuration | Sequence[float], trajectory: Trajectory, goal: Sequence[float], window: tuple[float, float],
                     runs: int, seed: int = 0, threads: int | None = None, friction: JointFriction | None = None, uncertainty: Uncertainty | None = None,
                     client: Client | None = None) -> tuple[Verdict, Ensemble | None]:
-    """The :func:`verdict` and the ensemble it judged, its runs' frames in ``window``
-    (None where a run's integration broke down)."""
+    """The :func:`verdict` and the ensemble it judged, its runs' frames in ``window``;
+    no ensemble where the integration of one of its runs broke down (the verdict then
+    counts none settled)."""
     try:
         ens = simulate_ensemble(model, start, trajectory, runs=runs, perturb=PERTURBATION, seed=seed, windows=[window], frames=True, threads=threads,
                                 friction=friction, uncertainty=uncertainty, client=client)
