@@ -8,6 +8,7 @@ import math
 import operator
 import os
 from collections.abc import Sequence
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,22 @@ def thread_count(threads: Any) -> int | None:
     if n > _core.MAX_THREADS:
         raise ValueError(f"threads = {n} is outside its allowed range [1, {_core.MAX_THREADS}]")
     return n
+
+
+def optional(module: str, needs: str, extra: str) -> ModuleType:
+    """The module ``module`` of an optional dependency, or an ImportError that says what
+    ``needs`` it and the extra that installs it.
+
+    >>> optional("no_such_module", "the example", "view")
+    Traceback (most recent call last):
+    ImportError: the example: pip install 'rotchain[view]'
+    """
+    try:
+        # Through __import__, as an import statement goes, and to the module itself.
+        imported: ModuleType = __import__(module, fromlist=["__name__"])
+        return imported
+    except ImportError:
+        raise ImportError(f"{needs}: pip install 'rotchain[{extra}]'") from None
 
 
 def positive(name: str, value: float, infinite: bool = False) -> float:

@@ -171,8 +171,14 @@ class Plan:
                 doc = json.load(fh)
         except (OSError, ValueError) as e:
             raise ValueError(f"{str(path)!r} is not a readable plan: {e}") from None
+        return cls.from_document(doc, str(path))
+
+    @classmethod
+    def from_document(cls, doc: Any, source: str) -> Plan:
+        """The plan of a plan file's parsed JSON ``doc``, read from ``source`` (named in
+        the errors)."""
         if not isinstance(doc, dict) or doc.get("format") != "rotchain-plan" or doc.get("format_version") not in READABLE:
-            raise ValueError(f"{str(path)!r} is not a rotchain plan of format version {', '.join(map(str, READABLE[:-1]))} or {READABLE[-1]}")
+            raise ValueError(f"{source!r} is not a rotchain plan of format version {', '.join(map(str, READABLE[:-1]))} or {READABLE[-1]}")
         traj = None if doc["trajectory"] is None else Trajectory.of(doc["trajectory"])
         # Files of formats 1 to 3 call the legs' largest lambda_max "edge_lambda".
         leg_lambda = doc["leg_lambda" if doc["format_version"] >= 4 else "edge_lambda"]

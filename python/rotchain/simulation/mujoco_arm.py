@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._checks import optional
 from .._core import ConvergenceError
 from ..kinematics.configuration import Configuration
 from .mujoco_engine import GRIP, TIMESTEP, Capsules, chain_body, joint_state
@@ -41,11 +42,7 @@ BANDWIDTH = 300.0
 
 
 def _mujoco() -> Any:
-    try:
-        import mujoco
-    except ImportError:
-        raise ImportError("the arm in MuJoCo needs MuJoCo: pip install 'rotchain[mujoco]'") from None
-    return mujoco
+    return optional("mujoco", "the arm in MuJoCo needs MuJoCo", "mujoco")
 
 
 @dataclass(frozen=True, eq=False)

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
+from .._checks import optional
 from ..kinematics.configuration import Configuration
 from ..lumped.model import LumpedModel
 from ..lumped.friction import JointFriction, acting
@@ -54,11 +55,7 @@ GRIP = 2 * TIMESTEP
 
 
 def _mujoco() -> ModuleType:
-    try:
-        import mujoco
-    except ImportError:
-        raise ImportError("engine='mujoco' and rotchain.mjcf need MuJoCo: pip install 'rotchain[mujoco]'") from None
-    return mujoco
+    return optional("mujoco", "engine='mujoco' and rotchain.mjcf need MuJoCo", "mujoco")
 
 
 def fluid_coefficients(model: LumpedModel) -> tuple[float, float, float, float, float]:

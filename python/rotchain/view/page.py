@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import optional
 from .scene import Scene
 
 #: The traces' names: static first, then per frame.
@@ -58,21 +59,16 @@ DISTANCE, HEIGHT = 2.0, 1.0
 TALL = 1.6
 
 
-def plotly() -> Any:
-    """``plotly.graph_objects``, or an ImportError that names the extra."""
-    try:
-        import plotly.graph_objects as go
-    except ImportError:
-        raise ImportError("the 3-D view needs plotly: pip install 'rotchain[view]'") from None
-    return go
+def plotly(module: str = "graph_objects") -> Any:
+    """``plotly.graph_objects`` (or another of plotly's modules), or an ImportError that
+    names the extra."""
+    return optional(f"plotly.{module}", "the 3-D view needs plotly", "view")
 
 
 def write_html(scene: Scene, path: str | os.PathLike[str]) -> str:
     """Writes the scene's page to ``path`` (one file, plotly's library inside) and
     returns the path."""
-    plotly()
-    import plotly.io as pio
-
+    pio = plotly("io")
     # Built as plain dicts and written unvalidated: validating thousands of frames as
     # plotly's objects takes five times as long as writing them.
     player = PLAYER.replace("TIMES", json.dumps([round(float(t), 6) for t in scene.t]))

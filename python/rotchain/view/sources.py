@@ -19,7 +19,7 @@ from ..control.sensing import on_links
 from ..kinematics.chain import Chain
 from ..planning.plans import Plan
 from ..robot.arm.arm import Arm
-from ..robot.arm.export import Exported, read_joint_trajectory
+from ..robot.arm.export import Exported, joint_trajectory_of, read_joint_trajectory
 from ..robot.arm.joint_trajectory import JointTrajectory
 from ..simulation.planar_modes import planar_modes
 from ..simulation.ensemble import Ensemble
@@ -68,7 +68,7 @@ def _arm_alone(trajectory: JointTrajectory | Exported, joints: JointTrajectory |
     """The arm following a joint trajectory with no run beside it, at ``fps``."""
     if joints is not None:
         raise ValueError("a joint trajectory is shown alone or as the joints of a run, not both")
-    t = np.linspace(trajectory.t[0], trajectory.t[-1], max(2, int(np.ceil((trajectory.t[-1] - trajectory.t[0]) * fps)) + 1))
+    t = _grid(trajectory.t, fps)
     keep, step = thinned(t, fps, max_frames)
     return Scene(t[keep], (), "tension", arm_origins(trajectory, t[keep]), step, len(t))
 
@@ -99,8 +99,12 @@ def _times(run: Run, fps: float) -> NDArray[np.float64]:
         return np.asarray(run.t, dtype=np.float64)
     if run.trajectory is None or not run.found:
         raise ValueError("the plan holds no trajectory to replay")
-    tt = run.trajectory["t"]
-    return np.linspace(tt[0], tt[-1], max(2, int(np.ceil((tt[-1] - tt[0]) * fps)) + 1))
+    return _grid(run.trajectory["t"], fps)
+
+
+def _grid(t: NDArray[np.float64], fps: float) -> NDArray[np.float64]:
+    """Times from the first of ``t`` to its last at ``fps`` a second, or nearly."""
+    return np.linspace(t[0], t[-1], max(2, int(np.ceil((t[-1] - t[0]) * fps)) + 1))
 
 
 def _track(run: Run, t: NDArray[np.float64], keep: NDArray[np.int64], chain: Chain, colour: str, name: str) -> Track:
@@ -202,9 +206,9 @@ def _read_json(name: str) -> Plan | Exported:
     except (OSError, ValueError) as e:
         raise ValueError(f"{name!r} is not readable JSON: {e}") from None
     if isinstance(doc, dict) and "joint_names" in doc:
-        return read_joint_trajectory(name)
+        return joint_trajectory_of(doc)
     if isinstance(doc, dict) and "waypoints" in doc:
-        return Plan.load(name)
+        return Plan.from_document(doc, name)
     raise ValueError(f"{name!r} is neither a plan nor a joint trajectory (a JSON file of rotchain's plan or arm commands)")
 
 

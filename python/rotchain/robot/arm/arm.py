@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..._checks import positive
+from ..._checks import optional, positive
 from .description import VS060_TIP, vs060_urdf
 
 if TYPE_CHECKING:
@@ -41,11 +41,7 @@ TOOL = (0.0, 0.0, 0.05)
 
 def pinocchio() -> ModuleType:
     """The ``pinocchio`` module, or an ImportError naming the extra that installs it."""
-    try:
-        import pinocchio as pin
-    except ImportError:
-        raise ImportError("rotchain.Arm needs Pinocchio: pip install 'rotchain[arm]'") from None
-    return pin
+    return optional("pinocchio", "rotchain.Arm needs Pinocchio", "arm")
 
 
 def _limits(name: str, values: ArrayLike, n: int) -> NDArray[np.float64]:

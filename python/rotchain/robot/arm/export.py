@@ -77,7 +77,8 @@ def _read_csv(path: str | os.PathLike[str]) -> Exported:
     return Exported(names, table[:, 0], positions, velocities, accelerations, effort, meta["fixed_end"], meta["tool"])
 
 
-def _read_json(doc: dict[str, Any]) -> Exported:
+def joint_trajectory_of(doc: dict[str, Any]) -> Exported:
+    """The joint trajectory of a file's parsed JSON ``doc`` (:func:`write_json`)."""
     points = doc["points"]
     parts = [np.array([p[field] for p in points], dtype=np.float64) for field, _ in _FIELDS]
     t = np.array([p["time_from_start"] for p in points], dtype=np.float64)
@@ -95,4 +96,4 @@ def read_joint_trajectory(path: str | os.PathLike[str]) -> Exported:
     if suffix != ".json":
         raise ValueError(f"{str(path)!r} must end in .json or .csv")
     with open(path) as fh:
-        return _read_json(json.load(fh))
+        return joint_trajectory_of(json.load(fh))
