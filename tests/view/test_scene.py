@@ -87,6 +87,10 @@ def test_times_outside_the_run_and_empty_runs_are_refused(bow_run):
         Scene(s.t, (), "tension")
     with pytest.raises(ValueError, match="colour"):
         scene(bow_run, colour="heat")
+    with pytest.raises(ValueError, match="max_frames"):
+        scene(bow_run, max_frames=0)
+    with pytest.raises(ValueError, match="fps"):
+        scene(bow_run, fps=-1.0)
     with pytest.raises(ValueError, match="distance.*tension"):
         scene(bow_run, colour="distance")
 
