@@ -1,7 +1,8 @@
 """The paper's control history held with feedback, measured: the loop closed at [F] (the
-hold) and at [D] (where the S appears at the history's controls), over the default
-uncertainty; and, with a closed-loop atlas, a plan with feedback through the paper's
-unstable waypoint [E] into [F].
+hold), also with a run stopped only 20 cm off (not 5) and with 10 s more hold; the bow
+held from 33 s to 38 s and let go before the loop at [F]; the loop closed at [D] (where
+the S appears at the history's controls), over the default uncertainty; and, with a
+closed-loop atlas, a plan with feedback through the paper's unstable waypoint [E] into [F].
 
     python benches/python/paper_feedback.py [--atlas CLOSED_LOOP_ATLAS] [--runs 20]
 
@@ -20,7 +21,8 @@ import numpy as np
 import rotchain
 from rotchain._core import ConvergenceError
 from rotchain.control.history import history_schedule
-from rotchain.control.schedule import GainSchedule
+from rotchain.control.schedule import GainSchedule, gain_schedule
+from rotchain.kinematics.continuation import follow
 from rotchain.control.tracking import settled, track, track_ensemble
 from rotchain.robot.trajectory import Trajectory
 from rotchain.simulation.paper import paper_experiment, paper_holds, paper_start
@@ -29,19 +31,42 @@ from rotchain.simulation.paper import paper_experiment, paper_holds, paper_start
 E = (19.29, 1.972, 0.887)
 
 
-def judge(name: str, schedule: GainSchedule, trajectory: Trajectory, goal: tuple[float, float, float], hold: float, runs: int, start: tuple[float, ...] | None) -> None:
+def judge(name: str, schedule: GainSchedule, trajectory: Trajectory, goal: tuple[float, float, float], window: float, runs: int, start: tuple[float, ...] | None,
+          **options: float) -> None:
     began = time.perf_counter()
     try:
-        run = track(schedule, trajectory, start=start, links=40)
-        nominal = f"nominal at 40 links: {'held' if settled(run, schedule.model.chain, goal, hold) else 'not held'}, lost {run.lost}, " \
+        run = track(schedule, trajectory, start=start, links=40, **options)
+        nominal = f"nominal at 40 links: {'held' if settled(run, schedule.model.chain, goal, window) else 'not held'}, lost {run.lost}, " \
                   f"{1e3 * run.node_deviation()[-50:].max():.2f} mm from its shape over the last second"
     except ConvergenceError as e:
         nominal = f"nominal at 40 links: broke down ({e})"
-    drawn = track_ensemble(schedule, trajectory, runs, start=start)
-    good = sum(r is not None and settled(r, schedule.model.chain, goal, hold) for r in drawn)
+    drawn = track_ensemble(schedule, trajectory, runs, start=start, **options)
+    good = sum(r is not None and settled(r, schedule.model.chain, goal, window) for r in drawn)
     lost = sum(r is not None and r.lost is not None for r in drawn)
     broke = sum(r is None for r in drawn)
-    print(f"{name}: {nominal}; over the uncertainty {good} of {runs} held, {lost} lost, {broke} broke down ({time.perf_counter() - began:.1f} s)")
+    within = sorted(round(1e3 * float(r.node_deviation()[-50:].max()), 1) for r in drawn if r is not None and r.lost is None)
+    print(f"{name}: {nominal}; over the uncertainty {good} of {runs} held, {lost} lost, {broke} broke down ({time.perf_counter() - began:.1f} s); "
+          f"those not lost, mm from their shapes over the last second: {within}")
+
+
+def bow_then_F(model: rotchain.LumpedModel, history: Trajectory, F: tuple[float, float, float], held_from: float, let_go: float) -> GainSchedule:
+    """Loops on the bow the history leads the chain along from ``held_from`` s, none from
+    ``let_go`` s, and the loop at [F] from 50 s (its estimate starting from nothing, as
+    when it closes alone)."""
+    t, i = history["t"], int(round(held_from / 0.01))
+    bow = next(s for s in model.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (s.crossings, s.lobes) == (0, 1))
+    times = np.append(np.arange(held_from, let_go, 0.05), let_go)
+    branch = follow(model.chain, bow, np.column_stack([np.interp(times[1:], t, history[k]) for k in ("r", "omega", "h")]), max_step=1.0)
+    keep = np.unique(np.linspace(0, len(branch.t) - 1, int(np.ceil(let_go - held_from) * 8)).astype(int))
+    path = np.column_stack([branch.Lbar, branch.Tbar, branch.c])[keep]
+    on_bow, at_F = gain_schedule(model, path, np.interp(branch.t[keep], np.arange(len(times)), times)), history_schedule(model, history, 50.0, F)
+    measured = 3 * len(on_bow.markers.positions) + 3
+    none = (np.zeros((1, 1)), np.zeros((1, measured)), np.zeros((3, 1)), np.zeros((3, measured)))
+    width = lambda s: s.systems[0][0].shape[0]  # noqa: E731
+    return GainSchedule(model, np.vstack([on_bow.configurations, path[-1:], at_F.configurations]), np.concatenate([on_bow.starts, [let_go], at_F.starts]),
+                        [*on_bow.systems, none, *at_F.systems], [*on_bow.transfers, np.zeros((1, on_bow.systems[-1][0].shape[0])), np.zeros((width(at_F), 1)), *at_F.transfers],
+                        np.concatenate([on_bow.reference_t, at_F.reference_t]), np.concatenate([on_bow.reference, at_F.reference]), on_bow.sampling, on_bow.markers,
+                        np.concatenate([on_bow.growth, [np.nan], at_F.growth]), np.concatenate([on_bow.between, [np.nan], at_F.between]), at_F.half_turn)
 
 
 def open_loop(history: Trajectory, F: tuple[float, float, float], start: tuple[float, ...]) -> None:
@@ -67,7 +92,11 @@ def main() -> None:
     q = paper_start()
     start = (q.Lbar, q.Tbar, q.c)
     open_loop(history, F, start)
-    judge("the history, the loop closed at [F] (50 s)", history_schedule(model, history, 50.0, F), history, F, 5.0, args.runs, start)
+    at_F = history_schedule(model, history, 50.0, F)
+    judge("the history, the loop closed at [F] (50 s)", at_F, history, F, 5.0, args.runs, start)
+    judge("  the same, lost only 20 cm off", at_F, history, F, 5.0, args.runs, start, lost=0.2)
+    judge("  the same, held 10 s more", at_F, history, F, 5.0, args.runs, start, lost=0.2, hold=10.0)
+    judge("the bow held from 33 to 38 s, then the loop at [F], lost 20 cm off", bow_then_F(model, history, F, 33.0, 38.0), history, F, 5.0, args.runs, start, lost=0.2)
     i = int(round(35.0 / 0.01))
     at_d = [s for s in model.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (s.crossings, s.lobes) == (1, 2)]
     S = max(at_d, key=lambda s: s.Tbar)
