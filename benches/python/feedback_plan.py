@@ -4,8 +4,8 @@ time each plan takes, against the open-loop atlas it stands on, in one run.
     python benches/python/feedback_plan.py ATLAS [--modes 1 2 3 4]
 
 ``ATLAS`` is a closed-loop atlas (``rotchain control --atlas atlas.h5 -o ATLAS`` on the
-README's default atlas). Prints per mode the planning time, the walk's samples (one loop
-at each) and duration, or why there is no plan, and each time's ratio to the time of
+README's default atlas). Prints per mode the planning time, the walk's samples, the loops
+that hold them and its duration, or why there is no plan, and each time's ratio to the time of
 sweeping the open-loop atlas's own grid again (the README's first command's sweep).
 """
 
@@ -39,7 +39,7 @@ def main() -> None:
             print(f"mode {lobes}: refused: {e}")
             continue
         took = time.perf_counter() - began
-        what = (f"{p.feedback['samples']} samples, {p.duration:.1f} s of plan, largest lambda_max {np.max(p.leg_lambda):.2f} 1/s" if p.found else f"no plan: {p.reason}")
+        what = (f"{p.feedback['samples']} samples held by {len(p.feedback['controllers'])} loops, {p.duration:.1f} s of plan, largest lambda_max {np.max(p.leg_lambda):.2f} 1/s" if p.found else f"no plan: {p.reason}")
         print(f"mode {lobes}: {took:.1f} s ({took / sweep_time:.2f} x the atlas): {what}")
 
 

@@ -369,7 +369,7 @@ def test_plan_with_feedback_walks_through_the_s_and_simulate_runs_it_with_its_lo
     plan = where / "s.json"
     assert main(["plan", "--atlas", str(where / "cl.h5"), "--feedback", "--start", "10,0.8,0.55", "--goal", "11,1.0,0.6", "--hold", "2", "-o", str(plan), "--figures", str(where)]) == 0
     text = capsys.readouterr().out
-    assert "a loop at each (200 Hz, 10 ms, 5 markers)" in text and (where / "plan_path.png").exists()
+    assert re.search(r"samples held by \d+ loops \(200 Hz, 10 ms, 5 markers\)", text) and (where / "plan_path.png").exists()
     assert main(["simulate", str(plan), "--links", "20", "--runs", "2", "--uncertainty", "1", "-o", str(where / "run.npz")]) == 0
     text = capsys.readouterr().out
     assert "20 links in rotchain: ends in the goal mode, held" in text and "of 2 runs in rotchain over the uncertainty end in the goal mode, held" in text

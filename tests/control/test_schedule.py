@@ -6,7 +6,12 @@ import pytest
 
 import rotchain
 from rotchain.control.closed_loop import held
-from rotchain.control.schedule import GainSchedule, decoded, gain_schedule
+from rotchain.control.kalman import DISTURBANCE
+from rotchain.control.lqr import Weights
+from rotchain.control.plant import Plant
+from rotchain.control.sampled import Sampling
+from rotchain.control.schedule import BETWEEN, GainSchedule, _designed, decoded, gain_schedule
+from rotchain.control.sensing import Markers
 from rotchain.control.tracking import track
 from rotchain.planning.held_walk import sample_walk, walk_times, walk_trajectory
 
@@ -20,7 +25,6 @@ def test_the_estimate_carried_over_is_the_same_chain_state():
     from rotchain.control.feedback import Loop
     from rotchain.control.kalman import kalman
     from rotchain.control.lqr import design
-    from rotchain.control.plant import Plant
     loops = [Loop(design(p), kalman(p)) for p in (Plant.at(MODEL, *S), Plant.at(MODEL, *S_NEXT))]
     k0, k1 = (loop.estimator.Phi.shape[0] for loop in loops)
     # A state in the first loop's slow span is the same full state in the second's.
@@ -34,6 +38,23 @@ def test_loops_hold_each_configuration_and_the_plant_between():
     s = gain_schedule(MODEL, [S, S_NEXT], [0.0, 2.0])
     assert s.held and np.all(s.growth < 1e-4) and s.between[0] * 1.0 < 0.01
     assert s.starts.tolist() == [0.0, 1.0] and s.reference.shape == (2, 5, 3)
+
+
+def test_a_loop_holds_the_samples_after_its_own_while_it_holds_their_plants():
+    walk = sample_walk(MODEL, [S, (11.0, 1.2, 0.6)], step=5e-4)
+    times = walk_times(walk, rotchain.Manipulator())
+    s = gain_schedule(MODEL, walk.configurations, times)
+    assert s.held and 2 <= len(s.systems) < len(walk.configurations) and np.array_equal(s.reference_t, times)
+    assert np.array_equal(s.configurations[[0, -1]], walk.configurations[[0, -1]])
+    # Each loop, checked afresh on every plant of its span (its samples and those halfway between), over its dwell.
+    dwell = np.diff(np.append(s.starts, times[-1]))
+    for k, q in enumerate(s.configurations[:-1]):
+        d = _designed(MODEL, q, Sampling(), Markers.even(), Weights(), DISTURBANCE, {})
+        inside = (times >= s.starts[k]) & (times < s.starts[k + 1])
+        span = walk.configurations[inside]
+        plants = [*span, *(0.5 * (span[:-1] + span[1:])), 0.5 * (span[-1] + walk.configurations[np.flatnonzero(inside)[-1] + 1])]
+        worst = max(d.loop.growth(plant=Plant.at(MODEL, *p)) for p in plants)
+        assert worst * dwell[k] <= BETWEEN and worst == pytest.approx(max(s.between[k], s.growth[k]), rel=1e-6, abs=1e-9)
 
 
 def test_a_loop_where_the_chain_holds_itself_and_the_loop_would_not_only_watches():

@@ -38,7 +38,9 @@ def test_a_plan_walks_through_shapes_the_chain_cannot_hold_alone(atlas, tmp_path
     assert p.found and max(p.leg_lambda) > 0 and p.gain_schedule().held
     p.save(tmp_path / "plan.json")
     back = Plan.load(tmp_path / "plan.json")
-    assert back.feedback["legs"] == p.feedback["legs"] and len(back.gain_schedule().systems) == p.feedback["samples"]
+    s = back.gain_schedule()
+    # A loop holds the samples after its own while it holds their plants: fewer loops than samples, a reference at each.
+    assert back.feedback["legs"] == p.feedback["legs"] and len(s.systems) < p.feedback["samples"] == len(s.reference_t)
 
 
 def test_a_plan_file_with_a_broken_schedule_is_refused_by_name(atlas, tmp_path):

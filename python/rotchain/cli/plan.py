@@ -104,8 +104,8 @@ def _report(args: argparse.Namespace, result: Plan, took: float) -> None:
     print(f"\nduration {result.duration:.1f} s (holds {args.hold:g} s at {where}), largest lambda_max on a quasi-static leg {np.nanmax(result.leg_lambda):.2e} 1/s")
     if result.feedback is not None:
         f = result.feedback
-        print(f"planned in {took:.1f} s; a walk of {f['samples']} samples, a loop at each ({f['rate']:g} Hz, {1e3 * f['latency']:g} ms, "
-              f"{len(f['markers']['arc_length'])} markers), checked at and between them")
+        print(f"planned in {took:.1f} s; a walk of {f['samples']} samples held by {len(f['controllers'])} loops ({f['rate']:g} Hz, {1e3 * f['latency']:g} ms, "
+              f"{len(f['markers']['arc_length'])} markers), each checked on every sample it holds and halfway between")
     else:
         checked, candidates = result.checked_legs()
         print(f"planned in {took:.1f} s; {checked} of {candidates} candidate legs checked by continuation")

@@ -4,9 +4,10 @@ along, from the configuration it should be in when the loop closes
 (``docs/control.md``).
 
 The robot follows the history alone until then. The branch is followed through the
-history's controls (:func:`~rotchain.kinematics.continuation.follow`), and a loop is
-designed wherever a node of the steady shape has moved :data:`~.schedule.STEP` or the
-rotation speed :data:`~.schedule.OMEGA_STEP` since the last one, as along a planned walk.
+history's controls (:func:`~rotchain.kinematics.continuation.follow`), sampled wherever a
+node of the steady shape has moved :data:`~.schedule.STEP` or the rotation speed
+:data:`~.schedule.OMEGA_STEP` since the last sample, and the samples are held by loops as
+along a planned walk (:func:`~.schedule.gain_schedule`).
 """
 
 from __future__ import annotations
@@ -72,7 +73,7 @@ def history_schedule(model: LumpedModel, trajectory: Trajectory, closed: float, 
 
 
 def _thinned(model: LumpedModel, path: NDArray[np.float64], omega: NDArray[np.float64], step: float) -> list[int]:
-    """The points of ``path`` that keep consecutive loops within ``step`` of node move
+    """The points of ``path`` that keep consecutive samples within ``step`` of node move
     and :data:`~.schedule.OMEGA_STEP` of rotation speed, its ends among them."""
     shapes, _ = model.shapes_at_controls(path)
     if np.isnan(shapes).any():

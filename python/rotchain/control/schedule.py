@@ -6,17 +6,17 @@ Each loop is the default one (:func:`~rotchain.control.lqr.design` and
 :func:`~rotchain.control.kalman.kalman`) of the model at its configuration. When loop
 ``k + 1`` takes over, its estimate is loop ``k``'s lifted to the full state and projected
 on loop ``k + 1``'s slow modes, ``r' = P_{k+1} L_k r``, and the commands on their way go
-on; the markers' reference moves with the path (the steady markers of each configuration,
-linear between them). The check between configurations is the frozen loop of
-configuration ``k`` on the plant halfway to ``k + 1``: a schedule is as dense as the
-plant's change lets one loop hold the next's plant.
+on; the markers' reference moves with the path (the steady markers of each sample,
+linear between them). A loop is checked frozen on the plants of the samples it holds and
+on those halfway between them: a schedule is as dense as the plant's change lets one loop
+hold the next samples' plants.
 """
 
 from __future__ import annotations
 
 import base64
 import binascii
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -39,7 +39,7 @@ from .sensing import Markers, on_links
 RECORD_VERSION = 2
 READABLE_RECORDS = (1, 2)
 #: The most (a share) a loop may amplify the chain's deviation over its dwell, on its own
-#: plant or on the plant halfway to the next loop's configuration (``growth x dwell``):
+#: plant or on another it holds (``growth x dwell``):
 #: lightly damped modes that no loop acts on may grow slowly there, and do for the dwell
 #: alone.
 BETWEEN = 0.01
@@ -65,11 +65,11 @@ class GainSchedule:
     ``k`` taking over at ``starts[k]`` (s; before the first, the robot follows its
     controls alone); ``transfers[k]`` maps controller ``k``'s state
     onto controller ``k + 1``'s; ``reference`` the markers' steady positions at each
-    configuration with the top at the chain's controls (``(configurations, markers,
-    3)``, m, the robot's frame) at the times
-    ``reference_t``; the loops' ``sampling`` and ``markers``; ``growth`` each loop's
-    largest growth rate at its own configuration and ``between`` each loop's on the plant
-    halfway to the next (1/s; the last NaN); ``half_turn`` whether the shapes are held
+    sample of the path with the top at the chain's controls (``(samples, markers, 3)``,
+    m, the robot's frame) at the times ``reference_t``; the loops' ``sampling`` and
+    ``markers``; ``growth`` each loop's largest growth rate at its own configuration and
+    ``between`` each loop's largest on the other plants it holds, those of the samples
+    after its own and halfway between them (1/s; the last NaN); ``half_turn`` whether the shapes are held
     turned half a turn about the axis (:meth:`turned`). Where the chain is stable alone and the
     loop would not hold it, the loop only watches (its estimator runs, it commands
     nothing) and its growth rates are the open loop's."""
@@ -89,13 +89,13 @@ class GainSchedule:
 
     @property
     def held(self) -> bool:
-        """Whether every loop holds, over its dwell, its own plant and the plant halfway to
-        the next (:data:`BETWEEN`), and the last its own for good (:data:`RESOLVED`)."""
+        """Whether every loop holds, over its dwell, its own plant and the others it holds
+        (:data:`BETWEEN`), and the last its own for good (:data:`RESOLVED`)."""
         return not self.failing().any() and bool(self.growth[-1] <= RESOLVED)
 
     def failing(self) -> NDArray[np.bool_]:
-        """For each loop but the last, whether it lets its own plant or the plant halfway
-        to the next grow the chain's deviation by more than :data:`BETWEEN` over its dwell."""
+        """For each loop but the last, whether it lets its own plant or another it holds
+        grow the chain's deviation by more than :data:`BETWEEN` over its dwell."""
         dwell = np.diff(self.starts)
         return np.asarray(np.maximum(self.growth[:-1], self.between[:-1]) * dwell > BETWEEN)
 
@@ -190,14 +190,17 @@ def _check_schedule(s: GainSchedule) -> None:
 
 def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLike, sampling: Sampling = Sampling(), markers: Markers = Markers.even(),
                   weights: Weights = Weights(), disturbance: float = DISTURBANCE, designed: dict[tuple[float, ...], Designed] | None = None) -> GainSchedule:
-    """The loops of ``model`` at ``configurations`` (rows ``(Lbar, Tbar, c)``), which a
-    path reaches at ``times`` (s, ascending from 0 on), the loop closed at the first,
-    loop ``k`` taking over halfway between the times of configurations ``k - 1`` and
-    ``k``, checked at and between their
-    configurations; ``designed`` keeps the loops designed, by configuration, for the next
-    call on the same model and design. :class:`Unschedulable` (a
-    :class:`~rotchain.ConvergenceError`) names the configuration where the model's
-    equilibrium does not converge, at a loop or halfway between two.
+    """The loops of ``model`` along ``configurations`` (rows ``(Lbar, Tbar, c)``, the
+    samples of a path), which it reaches at ``times`` (s, ascending from 0 on), the loop
+    closed at the first. A loop designed at a sample holds the samples after it while it
+    holds their plants and the plants halfway between them over its whole dwell
+    (:func:`_spans`); the next is designed at the first sample it does not hold, and
+    takes over halfway between that sample's time and the previous one's. The last sample
+    has its own loop. The markers' reference is every sample's steady shape. ``designed``
+    keeps the loops designed, by configuration, for the next call on the same model and
+    design. :class:`Unschedulable` (a :class:`~rotchain.ConvergenceError`) names the
+    configuration where the model's equilibrium does not converge, at a loop or halfway
+    between two.
 
     >>> import rotchain
     >>> model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
@@ -210,9 +213,8 @@ def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLik
     if q.shape[1] != 3 or len(t) != len(q) or not t[0] >= 0 or np.any(np.diff(t) <= 0):
         raise ValueError(f"times = {t.tolist()} must be ascending times from 0 s on, one per configuration ({len(q)})")
     cache = {} if designed is None else designed
-    at = [_designed(model, row, sampling, markers, weights, disturbance, cache) for row in q]
-    middle = 0.5 * (q[:-1] + q[1:])
-    between = np.array([d.between(model, row) for d, row in zip(at[:-1], middle)] + [np.nan])
+    spans = _spans(model, q, t, lambda row: _designed(model, row, sampling, markers, weights, disturbance, cache))
+    at = [d for _, d, _ in spans]
     systems = [system(d.loop, acting=not d.watching) for d in at]
     transfers = [_transfer(a.loop, b.loop, s[0].shape[0] - a.loop.estimator.Phi.shape[0]) for a, b, s in zip(at[:-1], at[1:], systems)]
     # The robot holds the top at the chain's controls, a discretisation error from the
@@ -221,8 +223,38 @@ def gain_schedule(model: LumpedModel, configurations: ArrayLike, times: ArrayLik
     if np.isnan(shapes).any():
         raise ValueError(f"no steady shape at {q[np.isnan(shapes).any(axis=(1, 2))][0]}: the model's equilibrium does not converge there")
     reference = np.stack([on_links(markers.positions, x) for x in shapes])
-    starts = np.concatenate([t[:1], 0.5 * (t[:-1] + t[1:])])
-    return GainSchedule(model, q, starts, systems, transfers, t, reference, sampling, markers, np.array([d.growth for d in at]), between)
+    first = np.array([a for a, _, _ in spans])
+    starts = np.concatenate([t[:1], 0.5 * (t[first[1:] - 1] + t[first[1:]])])
+    return GainSchedule(model, q[first], starts, systems, transfers, t, reference, sampling, markers, np.array([d.growth for d in at]),
+                        np.array([b for _, _, b in spans]))
+
+
+def _spans(model: LumpedModel, q: NDArray[np.float64], t: NDArray[np.float64], designed_at: Callable[[NDArray[np.float64]], Designed]) -> list[tuple[int, Designed, float]]:
+    """The loops along the samples ``q`` at times ``t``: each loop's first sample, the
+    loop designed there, and its largest growth rate (1/s) on the plants it holds besides
+    its own (NaN for the last loop, which holds the goal for good). A loop holds the next
+    sample while its growth rate on that sample's plant and on the plant halfway to the
+    one after, times the loop's dwell up to that halfway point, stays within
+    :data:`BETWEEN`: one loop per sample where the plant changes fast, fewer where it
+    changes slowly. A loop only watching holds only samples where the chain does not grow
+    faster than it may over the dwell either."""
+    spans: list[tuple[int, Designed, float]] = []
+    n, a = len(q), 0
+    while a < n - 1:
+        d = designed_at(q[a])
+        begin = t[0] if a == 0 else 0.5 * (t[a - 1] + t[a])
+        worst, b = d.between(model, 0.5 * (q[a] + q[a + 1])), a
+        while b + 2 < n:
+            try:
+                further = max(d.between(model, q[b + 1]), d.between(model, 0.5 * (q[b + 1] + q[b + 2])))
+            except Unschedulable:
+                break
+            if max(d.growth, worst, further) * (0.5 * (t[b + 1] + t[b + 2]) - begin) > BETWEEN:
+                break
+            worst, b = max(worst, further), b + 1
+        spans.append((a, d, worst))
+        a = b + 1
+    return [*spans, (n - 1, designed_at(q[n - 1]), np.nan)]
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,10 @@ Over a closed-loop atlas (:func:`~rotchain.control.held_atlas.held_atlas`) the n
 the configurations the loop holds and the robot can hold the controls of, the start (the
 chain at rest, stable alone) among them; the legs join neighbouring grid points
 (:mod:`~rotchain.planning.held_search`). The path found is merged into straight segments
-in the cube, sampled as a walk (:mod:`~rotchain.planning.held_walk`), timed, and given a
-loop at each sample (:func:`~rotchain.control.schedule.gain_schedule`), checked at each
-and between each and the next; the plan records the schedule, so another simulator or a
-robot can replay it with its feedback from the file alone.
+in the cube, sampled as a walk (:mod:`~rotchain.planning.held_walk`), timed, and given its
+loops (:func:`~rotchain.control.schedule.gain_schedule`: each holds the samples after its
+own while it holds their plants and those between); the plan records the schedule, so
+another simulator or a robot can replay it with its feedback from the file alone.
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ def plan_with_feedback(atlas: Atlas, start: Target, goal: Target, robot: Manipul
         except Unschedulable as e:
             # The legs' own samples converged, the merged walk's did not: that leg fails.
             graph.failed[_leg_at(graph, atlas, path, e.configuration)] = True
-    return Plan.failed(f"no walk in {WALK_ROUNDS} rounds has a loop at every sample: the model's equilibrium with air does not converge along them", model.to_metadata())
+    return Plan.failed(f"no walk in {WALK_ROUNDS} rounds can be held at every sample: the model's equilibrium with air does not converge along them", model.to_metadata())
 
 
 def _through(graph: HeldGraph, starts: list[int], stages: list[NDArray[np.int64]], atlas: Atlas, model: LumpedModel, step: float, rounds: int,
@@ -195,7 +195,7 @@ def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, cornered: t
         corners, goals = np.vstack([corners, corners]), [1]
     walk, times, schedule = _scheduled(atlas, model, robot, sample_walk(model, corners, step), speed, acceleration)
     if not schedule.held:
-        return Plan.failed(f"the gain schedule along the walk does not hold the chain: {_worst(schedule, walk)}", model.to_metadata())
+        return Plan.failed(f"the gain schedule along the walk does not hold the chain: {_worst(schedule)}", model.to_metadata())
     lam = np.array([model.lambda_max(*q) for q in walk.configurations])
     trajectory = walk_trajectory(walk, model.chain, times, hold)
     trajectory = trajectory.with_columns(lambda_max=np.interp(trajectory["t"], times, lam))
@@ -205,8 +205,9 @@ def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, cornered: t
 
 
 def _scheduled(atlas: Atlas, model: LumpedModel, robot: Manipulator, walk: Walk, speed: float, acceleration: float) -> tuple[Walk, NDArray[np.float64], GainSchedule]:
-    """The walk, refined where a loop does not hold the plant halfway to the next (at
-    most :data:`REFINEMENTS` times), its times and its gain schedule."""
+    """The walk, refined after each loop that does not hold its own plant or the one
+    halfway to the next sample (at most :data:`REFINEMENTS` times), its times and its gain
+    schedule."""
     sampling, markers, weights, disturbance = loop_settings(atlas.metadata["closed_loop"])
     designed: dict[tuple[float, ...], Designed] = {}
     for refinement in range(REFINEMENTS + 1):
@@ -215,16 +216,22 @@ def _scheduled(atlas: Atlas, model: LumpedModel, robot: Manipulator, walk: Walk,
         failing = schedule.failing()
         if not failing.any() or refinement == REFINEMENTS:
             break
-        walk = walk.refined(model, np.flatnonzero(failing))
+        walk = walk.refined(model, _loop_samples(schedule, walk)[:-1][failing])
     return walk, times, schedule
 
 
-def _worst(schedule: GainSchedule, walk: Walk) -> str:
+def _loop_samples(schedule: GainSchedule, walk: Walk) -> NDArray[np.int64]:
+    """The walk's sample at which each of the schedule's loops was designed. A loop that
+    fails holds no sample but its own: the walk is refined after it."""
+    return np.array([int(np.flatnonzero(np.all(walk.configurations == q, axis=1))[0]) for q in schedule.configurations])
+
+
+def _worst(schedule: GainSchedule) -> str:
     """Where along the walk the schedule fails, in words."""
     if schedule.growth[-1] > RESOLVED:
         return f"its last loop, at the goal, grows at {schedule.growth[-1]:.3g} 1/s"
     dwell = np.diff(schedule.starts)
     j = int(np.argmax(np.maximum(schedule.growth[:-1], schedule.between[:-1]) * dwell))
-    where = tuple(float(x) for x in np.round(walk.configurations[j], 4))
-    return (f"the loop at {where} lets its own plant grow {schedule.growth[j] * dwell[j]:.2%} and the plant halfway to the next "
-            f"{schedule.between[j] * dwell[j]:.2%} over its {dwell[j]:.3g} s")
+    where = tuple(float(x) for x in np.round(schedule.configurations[j], 4))
+    return (f"the loop at {where} lets its own plant grow {schedule.growth[j] * dwell[j]:.2%} and the others it holds "
+            f"up to {schedule.between[j] * dwell[j]:.2%} over its {dwell[j]:.3g} s")

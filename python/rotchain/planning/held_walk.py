@@ -1,7 +1,7 @@
 """Walks through the cube with the robot watching the chain: a path of straight segments
 in ``(Lbar, Tbar, c)``, not in the controls, sampled as densely as the chain's steady
-shape changes along it, timed by how fast that shape may move, and executed with a loop
-at every sample (``docs/planning.md``).
+shape changes along it, timed by how fast that shape may move, and executed with its
+samples held by loops (``docs/planning.md``).
 
 In the cube a path goes on through a fold of the control map, where the controls turn
 back, and through shapes the chain cannot hold alone: the loop holds them. The shapes
