@@ -45,7 +45,7 @@ def test_a_loop_holds_the_samples_after_its_own_while_it_holds_their_plants():
     times = walk_times(walk, rotchain.Manipulator())
     s = gain_schedule(MODEL, walk.configurations, times)
     assert s.held and 2 <= len(s.systems) < len(walk.configurations) and np.array_equal(s.reference_t, times)
-    assert np.array_equal(s.configurations[[0, -1]], walk.configurations[[0, -1]])
+    assert np.array_equal(s.configurations, walk.configurations[s.loop_samples()])
     # Each loop, checked afresh on every plant of its span (its samples and those halfway between), over its dwell.
     dwell = np.diff(np.append(s.starts, times[-1]))
     for k, q in enumerate(s.configurations[:-1]):

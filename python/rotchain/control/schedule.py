@@ -93,6 +93,12 @@ class GainSchedule:
         (:data:`BETWEEN`), and the last its own for good (:data:`RESOLVED`)."""
         return not self.failing().any() and bool(self.growth[-1] <= RESOLVED)
 
+    def loop_samples(self) -> NDArray[np.int64]:
+        """The sample (of ``reference_t``) at which each loop was designed: the first, then
+        the first sample after each loop's start, which lies halfway between two samples'
+        times."""
+        return np.concatenate([[0], np.searchsorted(self.reference_t, self.starts[1:], side="right")]).astype(np.int64)
+
     def failing(self) -> NDArray[np.bool_]:
         """For each loop but the last, whether it lets its own plant or another it holds
         grow the chain's deviation by more than :data:`BETWEEN` over its dwell."""

@@ -206,8 +206,8 @@ def _walk_plan(atlas: Atlas, model: LumpedModel, robot: Manipulator, cornered: t
 
 def _scheduled(atlas: Atlas, model: LumpedModel, robot: Manipulator, walk: Walk, speed: float, acceleration: float) -> tuple[Walk, NDArray[np.float64], GainSchedule]:
     """The walk, refined after each loop that does not hold its own plant or the one
-    halfway to the next sample (at most :data:`REFINEMENTS` times), its times and its gain
-    schedule."""
+    halfway to the next sample (such a loop holds no sample but its own; at most
+    :data:`REFINEMENTS` times), its times and its gain schedule."""
     sampling, markers, weights, disturbance = loop_settings(atlas.metadata["closed_loop"])
     designed: dict[tuple[float, ...], Designed] = {}
     for refinement in range(REFINEMENTS + 1):
@@ -216,14 +216,9 @@ def _scheduled(atlas: Atlas, model: LumpedModel, robot: Manipulator, walk: Walk,
         failing = schedule.failing()
         if not failing.any() or refinement == REFINEMENTS:
             break
-        walk = walk.refined(model, _loop_samples(schedule, walk)[:-1][failing])
+        walk = walk.refined(model, schedule.loop_samples()[:-1][failing])
     return walk, times, schedule
 
-
-def _loop_samples(schedule: GainSchedule, walk: Walk) -> NDArray[np.int64]:
-    """The walk's sample at which each of the schedule's loops was designed. A loop that
-    fails holds no sample but its own: the walk is refined after it."""
-    return np.array([int(np.flatnonzero(np.all(walk.configurations == q, axis=1))[0]) for q in schedule.configurations])
 
 
 def _worst(schedule: GainSchedule) -> str:
