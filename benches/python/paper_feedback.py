@@ -21,8 +21,7 @@ import numpy as np
 import rotchain
 from rotchain._core import ConvergenceError
 from rotchain.control.history import history_schedule
-from rotchain.control.schedule import GainSchedule, gain_schedule
-from rotchain.kinematics.continuation import follow
+from rotchain.control.schedule import GainSchedule
 from rotchain.control.tracking import settled, track, track_ensemble
 from rotchain.robot.trajectory import Trajectory
 from rotchain.simulation.paper import paper_experiment, paper_holds, paper_start
@@ -53,18 +52,14 @@ def bow_then_F(model: rotchain.LumpedModel, history: Trajectory, F: tuple[float,
     """Loops on the bow the history leads the chain along from ``held_from`` s, none from
     ``let_go`` s, and the loop at [F] from 50 s (its estimate starting from nothing, as
     when it closes alone)."""
-    t, i = history["t"], int(round(held_from / 0.01))
+    i, j = (int(round(x / 0.01)) for x in (held_from, let_go))
     bow = next(s for s in model.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (s.crossings, s.lobes) == (0, 1))
-    times = np.append(np.arange(held_from, let_go, 0.05), let_go)
-    branch = follow(model.chain, bow, np.column_stack([np.interp(times[1:], t, history[k]) for k in ("r", "omega", "h")]), max_step=1.0)
-    keep = np.unique(np.linspace(0, len(branch.t) - 1, int(np.ceil(let_go - held_from) * 8)).astype(int))
-    path = np.column_stack([branch.Lbar, branch.Tbar, branch.c])[keep]
-    on_bow, at_F = gain_schedule(model, path, np.interp(branch.t[keep], np.arange(len(times)), times)), history_schedule(model, history, 50.0, F)
+    until_let_go = Trajectory.of({name: history[name][:j + 1] for name in history})
+    on_bow, at_F = history_schedule(model, until_let_go, held_from, (bow.Lbar, bow.Tbar, bow.c)), history_schedule(model, history, 50.0, F)
     measured = 3 * len(on_bow.markers.positions) + 3
     none = (np.zeros((1, 1)), np.zeros((1, measured)), np.zeros((3, 1)), np.zeros((3, measured)))
-    width = lambda s: s.systems[0][0].shape[0]  # noqa: E731
-    return GainSchedule(model, np.vstack([on_bow.configurations, path[-1:], at_F.configurations]), np.concatenate([on_bow.starts, [let_go], at_F.starts]),
-                        [*on_bow.systems, none, *at_F.systems], [*on_bow.transfers, np.zeros((1, on_bow.systems[-1][0].shape[0])), np.zeros((width(at_F), 1)), *at_F.transfers],
+    return GainSchedule(model, np.vstack([on_bow.configurations, on_bow.configurations[-1:], at_F.configurations]), np.concatenate([on_bow.starts, [let_go], at_F.starts]),
+                        [*on_bow.systems, none, *at_F.systems], [*on_bow.transfers, np.zeros((1, on_bow.systems[-1][0].shape[0])), np.zeros((at_F.systems[0][0].shape[0], 1)), *at_F.transfers],
                         np.concatenate([on_bow.reference_t, at_F.reference_t]), np.concatenate([on_bow.reference, at_F.reference]), on_bow.sampling, on_bow.markers,
                         np.concatenate([on_bow.growth, [np.nan], at_F.growth]), np.concatenate([on_bow.between, [np.nan], at_F.between]), at_F.half_turn)
 
