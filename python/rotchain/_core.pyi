@@ -54,6 +54,18 @@ class PlantRecord(TypedDict):
     omega: float
 
 @type_check_only
+class RunPlantRecord(TypedDict):
+    """The plant along a run at one time (``LumpedModel.run_plants``): ``a``, ``b``, the run's rotating-frame positions and velocities, tensions and omega."""
+
+    t: float
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    velocities: NDArray[np.float64]
+    tensions: NDArray[np.float64]
+    omega: float
+
+@type_check_only
 class ConfigurationRecord(TypedDict):
     omega: float
     T: float
@@ -144,6 +156,9 @@ class LumpedModel:
     def equilibrium(self, lbar: float, tbar: float, c: float) -> EquilibriumRecord: ...
     def air_equilibrium(self, lbar: float, tbar: float, c: float) -> EquilibriumRecord: ...
     def plant(self, lbar: float, tbar: float, c: float) -> PlantRecord: ...
+    def run_plants(
+        self, x0: _Floats, v0: _Floats, trajectory: Sequence[_Floats], times: Sequence[float], rtol: float = ..., atol: float = ..., friction: tuple[float, float, float] | None = ...
+    ) -> list[RunPlantRecord]: ...
     def simulate_closed(
         self,
         x0: _Floats,

@@ -3,7 +3,7 @@
 //! well the top reaches each mode ([`controllability`]), the loop's sampling and delay
 //! ([`sampled`]), the controller ([`lqr`]), what the robot sees ([`sensing`]) and the
 //! estimator ([`kalman`]), the loop connected ([`feedback`]) and checked over many
-//! configurations ([`held_atlas`]), and the loop closed in the time-domain simulators
+//! configurations ([`held_atlas`]), the plant along a moving run ([`run_plants`]), and the loop closed in the time-domain simulators
 //! ([`closed_loop`]).
 
 pub mod closed_loop;
@@ -14,5 +14,6 @@ pub mod kalman;
 pub mod lqr;
 pub mod plant;
 pub mod reduction;
+pub mod run_plants;
 pub mod sampled;
 pub mod sensing;

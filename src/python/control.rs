@@ -11,6 +11,7 @@ use crate::control::held_atlas::{held_sweep, LoopDesign};
 use crate::control::kalman::Noise;
 use crate::control::lqr::Weights;
 use crate::control::plant::plant;
+use crate::control::run_plants::run_plants;
 use crate::control::sampled::Sampling;
 use crate::simulation::simulator::Settings;
 use faer::Mat;
@@ -49,6 +50,34 @@ impl PyLumpedModel {
         d.set_item("positions", rows3_array(py, &pl.equilibrium.positions)?)?;
         d.set_item("omega", pl.omega)?;
         Ok(d)
+    }
+
+    /// The plants along a run: the rods simulated open loop from `x0`, `v0` (inertial
+    /// frame) along `trajectory` with `friction`, linearised at `times` (s, ascending from 0
+    /// on). One dict per time: `t`, `a`, `b` (as [`plant`]), the run's rotating-frame
+    /// `positions` and `velocities` `(N+1, 3)`, its link `tensions` (N) and `omega`.
+    #[pyo3(signature = (x0, v0, trajectory, times, rtol=1e-6, atol=1e-8, friction=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn run_plants<'py>(&self, py: Python<'py>, x0: PyReadonlyArray2<'py, f64>, v0: PyReadonlyArray2<'py, f64>, trajectory: [PyReadonlyArray1<'py, f64>; 7], times: Vec<f64>,
+                       rtol: f64, atol: f64, friction: Option<(f64, f64, f64)>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let friction = friction_of(friction)?;
+        let (x, v, trajectory, settings) = run_inputs(&x0, &v0, &trajectory, Settings { rtol, atol, friction, ..Settings::rods(1.0) }, "rods")?;
+        let model = self.inner;
+        let plants = compute(py, || run_plants(&model, &x, &v, &trajectory, &times, &settings))?;
+        plants
+            .into_iter()
+            .map(|p| {
+                let d = PyDict::new(py);
+                d.set_item("t", p.t)?;
+                d.set_item("a", array(py, &p.a)?)?;
+                d.set_item("b", array(py, &p.b)?)?;
+                d.set_item("positions", rows3_array(py, &p.state.positions)?)?;
+                d.set_item("velocities", rows3_array(py, &p.state.velocities)?)?;
+                d.set_item("tensions", PyArray1::from_vec(py, p.tensions))?;
+                d.set_item("omega", p.omega)?;
+                Ok(d)
+            })
+            .collect()
     }
 
     /// A run with the loop closed by `controllers` `(A, B, C, D)` in turn, each from its

@@ -117,6 +117,15 @@ impl Rods {
     /// tensions (into `tension`, N) at positions `x` and velocities `v` of nodes `0..N`,
     /// the top moving as `top`.
     pub fn accelerations(&self, x: &[Vector3<f64>], v: &[Vector3<f64>], top: &TopState, work: &mut Work) -> Result<()> {
+        self.stabilised_accelerations(x, v, top, 0.0, work)
+    }
+
+    /// [`Rods::accelerations`] with the links' constraints pulled back at `rate` (1/s):
+    /// each link's error `phi_j` obeys `phi'' + 2 rate phi' + rate^2 phi = 0` instead of
+    /// `phi'' = 0`. On the constraints it is the same chain; off them, their errors decay
+    /// critically damped rather than drift, so that a linearisation of the rods has the
+    /// links' stretching as fast decaying modes, as springs' stiff axial ones are.
+    pub fn stabilised_accelerations(&self, x: &[Vector3<f64>], v: &[Vector3<f64>], top: &TopState, rate: f64, work: &mut Work) -> Result<()> {
         let n = self.links;
         work.factor(x, self.mass)?;
         self.forces(x, v, &mut work.force);
@@ -135,7 +144,9 @@ impl Rods {
             }
         }
         for j in 1..=n {
-            rhs[lam(j)] = -(v[j] - v[j - 1]).norm_squared();
+            let (dx, dv) = (x[j] - x[j - 1], v[j] - v[j - 1]);
+            let (phi, phi_dot) = (0.5 * (dx.norm_squared() - self.length * self.length), dx.dot(&dv));
+            rhs[lam(j)] = -dv.norm_squared() - 2.0 * rate * phi_dot - rate * rate * phi;
         }
         rhs[lam(n)] -= (x[n] - x[n - 1]).dot(&top.acceleration);
         work.saddle.solve(rhs);

@@ -1,13 +1,15 @@
-"""The chain as a plant: its linearisation with the top as input, its slow part, and how
-well the top reaches each mode."""
+"""The chain as a plant: its linearisation with the top as input, at an equilibrium and
+along a run, its slow part, and how well the top reaches each mode."""
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 import rotchain
 from rotchain.control.controllability import UNREACHABLE, check_reachable, modal_reach
 from rotchain.control.plant import Plant
 from rotchain.control.reduction import reduce, widest_gap
+from rotchain.robot.end_effector import trajectory_columns
 
 S_SHAPE = (11.0, 1.0, 0.6)
 
@@ -98,3 +100,55 @@ def test_bad_cutoffs_are_refused(chain):
     # Below the slowest mode, only the top's own double integrator is left.
     top_only = reduce(plant, 1e-3)
     assert top_only.slow == 0 and top_only.A.shape == (6, 6)
+
+
+def _from_state(model, positions, velocities, omega, trajectory, times):
+    """The rods' states (rotating frame, moving nodes) at ``times`` along ``trajectory``
+    from a rotating-frame state, the frame at angle 0 when it starts."""
+    spin = np.stack([-omega * positions[:, 1], omega * positions[:, 0], np.zeros(len(positions))], axis=1)
+    records = model._core.run_plants(np.ascontiguousarray(positions), np.ascontiguousarray(velocities + spin), trajectory_columns(trajectory), times, 1e-10, 1e-12)
+    n = model.links - 1
+    return [np.concatenate([r["positions"][1:n + 1].ravel(), r["velocities"][1:n + 1].ravel()]) for r in records]
+
+
+def test_the_plant_along_a_run_predicts_how_a_small_deviation_of_its_slow_modes_moves(chain):
+    # The S is unstable alone: started on it while the robot speeds up at 1 rad/s^2, the
+    # chain leaves it and moves in the rotating frame (9 mm/s at 0.8 s). A deviation of
+    # its slow modes, 10 um at a node, run by the rods and by the plant along the run
+    # from 0.8 s: the plant predicts its change within 0.3 % after 20 to 100 ms (1 %
+    # allowed).
+    model = rotchain.LumpedModel(chain, links=10, mass="rods")
+    q = chain.configuration(*S_SHAPE)
+    t = np.linspace(0.0, 2.0, 201)
+    ramp = lambda t: rotchain.Trajectory.of({"t": t - t[0], "r": np.full_like(t, q.r), "omega": q.omega + t, "h": np.full_like(t, q.h)})  # noqa: E731
+    plant = Plant.along(model, S_SHAPE, ramp(t), [0.8])[0]
+    assert plant.configuration is None and np.linalg.norm(plant.velocities, axis=1).max() > 5e-3
+    n, slow = plant.nodes, reduce(plant, 80.0)
+    d = np.random.default_rng(0).normal(size=plant.states)
+    d[6 * n:] = 0.0
+    d = slow.lift @ (slow.project @ d)
+    d *= 1e-5 / np.abs(d[:3 * n]).max()
+    moved = plant.positions.copy(), plant.velocities.copy()
+    moved[0][1:n + 1] += d[:3 * n].reshape(n, 3)
+    moved[1][1:n + 1] += d[3 * n:6 * n].reshape(n, 3)
+    times = [0.002, 0.022, 0.052, 0.102]
+    base = _from_state(model, plant.positions, plant.velocities, plant.omega, ramp(t[80:]), times)
+    off = _from_state(model, *moved, plant.omega, ramp(t[80:]), times)
+    # From the rods' own deviation once they have put it on their constraints.
+    start = np.concatenate([off[0] - base[0], np.zeros(6)])
+    at = Plant.along(model, S_SHAPE, ramp(t), [0.802])[0]
+    for k in (1, 2, 3):
+        actual = (off[k] - base[k])[:3 * n] - start[:3 * n]
+        predicted = (scipy.linalg.expm(at.A * (times[k] - times[0])) @ start)[:3 * n] - start[:3 * n]
+        assert np.linalg.norm(predicted - actual) <= 1e-2 * np.linalg.norm(actual), f"after {times[k] - times[0]:.3f} s"
+
+
+def test_a_run_is_linearised_only_at_ascending_times(chain):
+    model = rotchain.LumpedModel(chain, links=6, mass="rods")
+    q = chain.configuration(*S_SHAPE)
+    t = np.linspace(0.0, 2.0, 21)
+    trajectory = rotchain.Trajectory.of({"t": t, "r": np.full_like(t, q.r), "omega": np.full_like(t, q.omega), "h": np.full_like(t, q.h)})
+    with pytest.raises(ValueError, match="times"):
+        Plant.along(model, S_SHAPE, trajectory, [1.0, 0.5])
+    with pytest.raises(ValueError, match="nothing to hold"):
+        Plant.along(model, S_SHAPE, trajectory, [0.5])[0].held()

@@ -102,6 +102,6 @@ def _along(holder: Holder, arm: Arm, path: tuple[NDArray[np.float64], ...], fixe
     end = best_fixed_end(arm, [(top[0], plant.omega, top[1])]) if fixed_end is None else np.asarray(fixed_end, dtype=np.float64)
     t, position, velocity, acceleration = path
     n = len(t)
-    q = plant.configuration
+    q = plant.held()
     pull = pull_along(plant.model.chain, np.full(n, q[0]), np.full(n, q[1]), np.full(n, q[2]), np.full(n, top[0]), plant.omega * t)
     return tool_joint_trajectory(arm, t, position, velocity, acceleration, end, pull)

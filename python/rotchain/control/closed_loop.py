@@ -184,13 +184,13 @@ def setting(holder: Holder, model: LumpedModel | None, draw: ModelDraw | None, l
     scale = 1.0 if draw is None else draw.length_factor
     top = np.array([[design_top[0] * scale, design_top[2] * scale]])
     simulated = draw.model if draw is not None else (plant.model if model is None else model)
-    q = plant.configuration
+    q = plant.held()
     if draw is not None:
         c = draw.counterpart(plant.model.chain.configuration(*q))
         q = (c.Lbar, c.Tbar, c.c)
     rods = link_model == "rods"
     steady = np.ascontiguousarray(simulated._core.steady_shapes(np.array([q]), top, rods)[0])
-    design = plant.model._core.steady_shapes(np.array([plant.configuration]), np.array([[design_top[0], design_top[2]]]), rods)[0]
+    design = plant.model._core.steady_shapes(np.array([plant.held()]), np.array([[design_top[0], design_top[2]]]), rods)[0]
     reference = on_links(holder.markers.positions, design * scale)
     return simulated, steady, top[0], reference
 

@@ -101,7 +101,7 @@ def save(loop: Loop, path: str | os.PathLike[str]) -> None:
     doc = {
         "format": FORMAT, "format_version": FORMAT_VERSION,
         "model": plant.model.to_metadata(),
-        "configuration": dict(zip(("Lbar", "Tbar", "c"), plant.configuration)),
+        "configuration": dict(zip(("Lbar", "Tbar", "c"), plant.held())),
         "omega": plant.omega, "rate": loop.controller.sampling.rate, "latency": loop.controller.sampling.latency,
         "frame": FRAME, "signals": SIGNALS,
         "markers": {"arc_length": list(markers.positions), "steady_positions": positions.tolist(), "noise": markers.noise},

@@ -14,29 +14,42 @@ N - 1`` moving nodes from the equilibrium, m and m/s, then the top's, m and m/s)
 >>> s_shape = Plant.at(LumpedModel(Chain(), links=10), 11.0, 1.0, 0.6)
 >>> s_shape.A.shape, s_shape.B.shape
 ((60, 60), (60, 3))
+
+About a chain that moves in the rotating frame, :meth:`Plant.along` linearises the rods
+of a run along a trajectory at given times (``docs/control.md``): a moving chain's
+tensions are the rods' constraint forces, which depend on its velocities too.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from ..lumped.friction import core_values
 from ..lumped.model import LumpedModel
+from ..robot.end_effector import trajectory_columns
+from ..robot.trajectory import Trajectory
+from ..simulation.start_state import start_state
 
 
 @dataclass(frozen=True)
 class Plant:
     """``d state/dt = A state + B u`` about the equilibrium ``positions`` of ``model`` at
-    the configuration ``(Lbar, Tbar, c)``, turning at ``omega``."""
+    the configuration ``(Lbar, Tbar, c)``, turning at ``omega``; or, from
+    :meth:`along`, about a run's node ``positions`` moving at ``velocities`` (rotating
+    frame, m/s) at the time ``t`` (s), its ``configuration`` None."""
 
     A: NDArray[np.float64]
     B: NDArray[np.float64]
     positions: NDArray[np.float64]
     omega: float
     model: LumpedModel
-    configuration: tuple[float, float, float]
+    configuration: tuple[float, float, float] | None
+    velocities: NDArray[np.float64] | None = None
+    t: float | None = None
 
     @classmethod
     def at(cls, model: LumpedModel, Lbar: float, Tbar: float, c: float) -> Plant:
@@ -45,6 +58,35 @@ class Plant:
         without."""
         d = model._core.plant(float(Lbar), float(Tbar), float(c))
         return cls(np.asarray(d["a"]), np.asarray(d["b"]), np.asarray(d["positions"]), float(d["omega"]), model, (float(Lbar), float(Tbar), float(c)))
+
+    @classmethod
+    def along(cls, model: LumpedModel, start: Sequence[float], trajectory: Trajectory, times: ArrayLike) -> list[Plant]:
+        """The plants along the run of ``model``'s rods (with its friction) from the
+        steady shape at the configuration ``start`` ``(Lbar, Tbar, c)`` along ``trajectory``, open loop, at
+        ``times`` (s, ascending from 0): the rods' dynamics linearised by central
+        differences about the run's state then, with its link tensions following the
+        state through the constraints (``docs/control.md``). A ValueError names ``times``
+        where they do not ascend or the run is pulled taut before them.
+
+        >>> from rotchain import Chain, LumpedModel
+        >>> from rotchain.simulation.paper import paper_experiment, paper_start
+        >>> q = paper_start()
+        >>> moving = Plant.along(LumpedModel(Chain(), links=10, mass="rods"), (q.Lbar, q.Tbar, q.c), paper_experiment(), [30.0, 31.0])
+        >>> [p.t for p in moving], moving[0].A.shape, moving[0].configuration is None
+        ([30.0, 31.0], (60, 60), True)
+        """
+        x0, v0 = start_state(model, start, trajectory, "rods")
+        at = np.asarray(times, dtype=np.float64).ravel()
+        records = model._core.run_plants(x0, v0, trajectory_columns(trajectory), at.tolist(), friction=core_values(model.friction))
+        return [cls(np.asarray(r["a"]), np.asarray(r["b"]), np.asarray(r["positions"]), float(r["omega"]), model, None, np.asarray(r["velocities"]), float(r["t"]))
+                for r in records]
+
+    def held(self) -> tuple[float, float, float]:
+        """The configuration whose equilibrium the plant is linearised about; a
+        ValueError for a plant along a run (:meth:`along`), which holds none."""
+        if self.configuration is None:
+            raise ValueError(f"the plant is linearised about a run at {self.t} s, not about a configuration's equilibrium: nothing to hold")
+        return self.configuration
 
     @property
     def nodes(self) -> int:
