@@ -120,6 +120,8 @@ def along_the_run(start: tuple[float, float, float], history: Trajectory, F: tup
     reference = np.stack([on_links(markers.positions, x) for x in nominal.rotating[keep]])
     at_F = history_schedule(MODEL, history, 50.0, F)
     growth = np.array([loop.growth() for loop in loops])
+    # The loops along the run hold no configuration: their rows repeat [F]'s, against which
+    # only the run's end is judged.
     return GainSchedule(MODEL, np.vstack([np.tile(F, (len(loops), 1)), at_F.configurations]), np.concatenate([times, at_F.starts]), [*systems, *at_F.systems],
                         [*(_transfer(a, b, width) for a, b in zip(loops[:-1], loops[1:])), np.zeros((at_F.systems[0][0].shape[0], systems[-1][0].shape[0])), *at_F.transfers],
                         np.concatenate([nominal.t[keep], at_F.reference_t]), np.concatenate([reference, at_F.reference]), sampling, markers,
