@@ -115,7 +115,7 @@ def test_the_plant_along_a_run_predicts_how_a_small_deviation_of_its_slow_modes_
     # The S is unstable alone: started on it while the robot speeds up at 1 rad/s^2, the
     # chain leaves it and moves in the rotating frame (9 mm/s at 0.8 s). A deviation of
     # its slow modes, 10 um at a node, run by the rods and by the plant along the run
-    # from 0.8 s: the plant predicts its change within 0.3 % after 20 to 100 ms (1 %
+    # from 0.8 s: the plant predicts its change within 0.2 to 0.6 % after 20 to 100 ms (1 %
     # allowed).
     model = rotchain.LumpedModel(chain, links=10, mass="rods")
     q = chain.configuration(*S_SHAPE)
