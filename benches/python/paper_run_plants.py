@@ -18,6 +18,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 import rotchain
+from paper_feedback import followed
 from rotchain._core import ConvergenceError
 from rotchain.control.export import system
 from rotchain.control.feedback import Loop
@@ -118,14 +119,12 @@ def along_the_run(start: tuple[float, float, float], history: Trajectory, F: tup
     nominal = rotchain.simulate(MODEL, start, history, output_dt=0.02)
     keep = (nominal.t >= begin - 1e-9) & (nominal.t < 50.0 - 1e-9)
     reference = np.stack([on_links(markers.positions, x) for x in nominal.rotating[keep]])
-    at_F = history_schedule(MODEL, history, 50.0, F)
     growth = np.array([loop.growth() for loop in loops])
     # The loops along the run hold no configuration: their rows repeat [F]'s, against which
     # only the run's end is judged.
-    return GainSchedule(MODEL, np.vstack([np.tile(F, (len(loops), 1)), at_F.configurations]), np.concatenate([times, at_F.starts]), [*systems, *at_F.systems],
-                        [*(_transfer(a, b, width) for a, b in zip(loops[:-1], loops[1:])), np.zeros((at_F.systems[0][0].shape[0], systems[-1][0].shape[0])), *at_F.transfers],
-                        np.concatenate([nominal.t[keep], at_F.reference_t]), np.concatenate([reference, at_F.reference]), sampling, markers,
-                        np.concatenate([growth, at_F.growth]), np.concatenate([np.full(len(loops), np.nan), at_F.between]), at_F.half_turn)
+    along = GainSchedule(MODEL, np.tile(F, (len(loops), 1)), times, systems, [_transfer(a, b, width) for a, b in zip(loops[:-1], loops[1:])],
+                         nominal.t[keep], reference, sampling, markers, growth, np.full(len(loops), np.nan))
+    return followed(along, history_schedule(MODEL, history, 50.0, F))
 
 
 def tracked(start: tuple[float, float, float], history: Trajectory, F: tuple[float, float, float], begin: float, until: float, every: float) -> None:

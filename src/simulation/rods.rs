@@ -144,9 +144,15 @@ impl Rods {
             }
         }
         for j in 1..=n {
-            let (dx, dv) = (x[j] - x[j - 1], v[j] - v[j - 1]);
-            let (phi, phi_dot) = (0.5 * (dx.norm_squared() - self.length * self.length), dx.dot(&dv));
-            rhs[lam(j)] = -dv.norm_squared() - 2.0 * rate * phi_dot - rate * rate * phi;
+            let dv = v[j] - v[j - 1];
+            // The simulators' own evaluations (rate 0), their hot loop, skip the pull-back.
+            rhs[lam(j)] = if rate == 0.0 {
+                -dv.norm_squared()
+            } else {
+                let dx = x[j] - x[j - 1];
+                let (phi, phi_dot) = (0.5 * (dx.norm_squared() - self.length * self.length), dx.dot(&dv));
+                -dv.norm_squared() - 2.0 * rate * phi_dot - rate * rate * phi
+            };
         }
         rhs[lam(n)] -= (x[n] - x[n - 1]).dot(&top.acceleration);
         work.saddle.solve(rhs);

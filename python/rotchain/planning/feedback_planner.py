@@ -220,7 +220,6 @@ def _scheduled(atlas: Atlas, model: LumpedModel, robot: Manipulator, walk: Walk,
     return walk, times, schedule
 
 
-
 def _worst(schedule: GainSchedule) -> str:
     """Where along the walk the schedule fails, in words."""
     if schedule.growth[-1] > RESOLVED:
