@@ -148,7 +148,8 @@ def test_a_run_is_linearised_only_at_ascending_times(chain):
     q = chain.configuration(*S_SHAPE)
     t = np.linspace(0.0, 2.0, 21)
     trajectory = rotchain.Trajectory.of({"t": t, "r": np.full_like(t, q.r), "omega": np.full_like(t, q.omega), "h": np.full_like(t, q.h)})
-    with pytest.raises(ValueError, match="times"):
-        Plant.along(model, S_SHAPE, trajectory, [1.0, 0.5])
+    for times in ([1.0, 0.5], [-0.1], [float("nan")], [0.5, 0.5], []):
+        with pytest.raises(ValueError, match="times"):
+            Plant.along(model, S_SHAPE, trajectory, times)
     with pytest.raises(ValueError, match="nothing to hold"):
         Plant.along(model, S_SHAPE, trajectory, [0.5])[0].held()
