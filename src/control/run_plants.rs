@@ -69,7 +69,11 @@ pub fn run_plants(model: &LumpedModel, x0: &[Vector3<f64>], v0: &[Vector3<f64>],
         }
         now = t;
         let top = path.top(t);
-        let (x, v) = run.nodes(&top);
+        let (mut x, mut v) = run.nodes(&top);
+        // The integrator projects after each step, not at the start: where the top starts
+        // moving, the start's velocities leave the constraints, and linearised there the
+        // pull-back would read that error as a tension the run never has.
+        rods.project(&mut x, &mut v, &top, &mut work)?;
         // Everything turned back to the frame's angle 0, where inertial and rotating axes agree.
         let turn = back(top.theta);
         let top = TopState { theta: 0.0, position: turn * top.position, velocity: turn * top.velocity, acceleration: turn * top.acceleration, ..top };
@@ -209,6 +213,29 @@ mod tests {
             }
             let fast: Vec<f64> = eigenvalues(&Mat::from_fn(6 * n, 6 * n, |r, c| run_plant.a[(r, c)])).unwrap().iter().map(|z| z.0.hypot(z.1)).filter(|&m| m >= 0.1 * PULL_BACK).collect();
             assert!(fast.iter().all(|m| (m / PULL_BACK - 1.0).abs() < 1e-2), "{fast:?}");
+        }
+    }
+
+    #[test]
+    fn a_run_whose_top_starts_moving_has_the_same_plant_at_its_start_as_just_after() {
+        // The chain steady while its top starts down at 10 mm/s: the plant at 0 s is that
+        // of the state the run holds from its first step on, not of the start's velocities.
+        let model = LumpedModel::new(Chain::default(), 8, PAPER_STIFFNESS, None).unwrap().with_masses(Masses::Rods);
+        let p = model.chain.configuration(11.0, 1.0, 0.6).unwrap();
+        let at = plant(&model, &p).unwrap();
+        let top = at.equilibrium.positions[model.links];
+        let (x, _) = steady::rods(&model, &p, top.x, top.z).unwrap();
+        let spin = Vector3::new(0.0, 0.0, at.omega);
+        let v: Vec<_> = x.iter().map(|q| spin.cross(q)).collect();
+        let (duration, fall) = (0.1, -0.01);
+        let trajectory = Trajectory { h: vec![top.z, top.z + fall * duration], h_dot: vec![fall; 2], ..Trajectory::turning(top.x, top.z, at.omega, duration) };
+        let settings = Settings { rtol: 1e-10, atol: 1e-12, ..Settings::rods(0.1) };
+        let along = run_plants(&model, &x, &v, &trajectory, &[0.0, 1e-3], &settings).unwrap();
+        let n = model.links - 1;
+        let (start, after) = (slow(&along[0].a, n, 0.1 * PULL_BACK), slow(&along[1].a, n, 0.1 * PULL_BACK));
+        assert_eq!(start.len(), after.len(), "{start:?} against {after:?}");
+        for (a, b) in start.iter().zip(&after) {
+            assert!((a - b).abs() <= 1e-2 * b, "{start:?} against {after:?}");
         }
     }
 
