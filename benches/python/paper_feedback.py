@@ -48,25 +48,6 @@ def judge(name: str, schedule: GainSchedule, trajectory: Trajectory, goal: tuple
           f"those not lost, mm from their shapes over the last second: {within}")
 
 
-def followed(first: GainSchedule, then: GainSchedule, let_go: float | None = None) -> GainSchedule:
-    """``first``'s loops, then ``then``'s from its start, its estimate starting from
-    nothing, as when it closes alone; with ``let_go`` (s), no loop from then until
-    ``then`` starts. The shapes are judged as ``then`` holds them (its ``half_turn``)."""
-    last, following = first.systems[-1][0].shape[0], then.systems[0][0].shape[0]
-    if let_go is None:
-        rows, starts, systems, joins = np.empty((0, 3)), [], [], [np.zeros((following, last))]
-    else:
-        # A controller of one idle state that commands nothing holds the gap.
-        measured = 3 * len(first.markers.positions) + 3
-        idle = (np.zeros((1, 1)), np.zeros((1, measured)), np.zeros((3, 1)), np.zeros((3, measured)))
-        rows, starts, systems, joins = first.configurations[-1:], [let_go], [idle], [np.zeros((1, last)), np.zeros((following, 1))]
-    unchecked = [np.nan] * len(systems)
-    return GainSchedule(first.model, np.vstack([first.configurations, rows, then.configurations]), np.concatenate([first.starts, starts, then.starts]),
-                        [*first.systems, *systems, *then.systems], [*first.transfers, *joins, *then.transfers],
-                        np.concatenate([first.reference_t, then.reference_t]), np.concatenate([first.reference, then.reference]), first.sampling, first.markers,
-                        np.concatenate([first.growth, unchecked, then.growth]), np.concatenate([first.between, unchecked, then.between]), then.half_turn)
-
-
 def bow_then_F(model: rotchain.LumpedModel, history: Trajectory, F: tuple[float, float, float], held_from: float, let_go: float) -> GainSchedule:
     """Loops on the bow the history leads the chain along from ``held_from`` s, none from
     ``let_go`` s, and the loop at [F] from 50 s (its estimate starting from nothing, as
@@ -74,7 +55,7 @@ def bow_then_F(model: rotchain.LumpedModel, history: Trajectory, F: tuple[float,
     i, j = (int(round(x / 0.01)) for x in (held_from, let_go))
     bow = next(s for s in model.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (s.crossings, s.lobes) == (0, 1))
     until_let_go = Trajectory.of({name: history[name][:j + 1] for name in history})
-    return followed(history_schedule(model, until_let_go, held_from, (bow.Lbar, bow.Tbar, bow.c)), history_schedule(model, history, 50.0, F), let_go)
+    return history_schedule(model, until_let_go, held_from, (bow.Lbar, bow.Tbar, bow.c)).followed_by(history_schedule(model, history, 50.0, F), let_go)
 
 
 def open_loop(history: Trajectory, F: tuple[float, float, float], start: tuple[float, ...]) -> None:

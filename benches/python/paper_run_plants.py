@@ -18,7 +18,6 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 import rotchain
-from paper_feedback import followed
 from rotchain._core import ConvergenceError
 from rotchain.control.export import system
 from rotchain.control.feedback import Loop
@@ -124,7 +123,7 @@ def along_the_run(start: tuple[float, float, float], history: Trajectory, F: tup
     # only the run's end is judged.
     along = GainSchedule(MODEL, np.tile(F, (len(loops), 1)), times, systems, [_transfer(a, b, width) for a, b in zip(loops[:-1], loops[1:])],
                          nominal.t[keep], reference, sampling, markers, growth, np.full(len(loops), np.nan))
-    return followed(along, history_schedule(MODEL, history, 50.0, F))
+    return along.followed_by(history_schedule(MODEL, history, 50.0, F))
 
 
 def tracked(start: tuple[float, float, float], history: Trajectory, F: tuple[float, float, float], begin: float, until: float, every: float) -> None:

@@ -17,7 +17,8 @@ the estimator that rebuilds the state from it, the loop they close, and its file
 - :mod:`.arm_check`: an arm following a held run's or a tracked plan's corrected path, joint by joint
 - :mod:`.mujoco_arm_hold`: the loop closed through the arm in MuJoCo
 - :mod:`.held_atlas`: the loop's verdict over an atlas's grid
-- :mod:`.schedule`: loops along a path, the estimate carried from one to the next
+- :mod:`.schedule`: loops along a path, the estimate carried from one to the next, schedules joined end to end
+- :mod:`.run_schedule`: loops along a run that is no walk through steady shapes, such as a transfer
 - :mod:`.tracking`: a plan executed with the schedule's loops closed
 - :mod:`.tracking_robustness`: its robustness over the uncertainty and against the camera
 - :mod:`.history`: a timed history of controls held with feedback from a time on

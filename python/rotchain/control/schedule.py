@@ -115,6 +115,43 @@ class GainSchedule:
         systems: list[tuple[NDArray[np.float64], ...]] = [(A, B * measured, HALF_TURN[:, None] * C, HALF_TURN[:, None] * D * measured) for A, B, C, D in self.systems]
         return replace(self, systems=systems, reference=self.reference * HALF_TURN, half_turn=not self.half_turn)
 
+    def shifted(self, dt: float) -> GainSchedule:
+        """The same loops ``dt`` seconds later: for a schedule designed from a leg's own
+        start, run after what comes before it."""
+        return replace(self, starts=self.starts + float(dt), reference_t=self.reference_t + float(dt))
+
+    def followed_by(self, then: GainSchedule, let_go: float | None = None) -> GainSchedule:
+        """These loops, then ``then``'s from its first start, its estimate starting from
+        nothing, as when it closes alone; with ``let_go`` (s), no loop from then until
+        ``then`` starts. The shapes are judged as ``then`` holds them (its ``half_turn``).
+
+        >>> import rotchain
+        >>> model = rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
+        >>> a, b = gain_schedule(model, [(11.0, 1.0, 0.6)], [0.0]), gain_schedule(model, [(11.0, 1.05, 0.6)], [0.0])
+        >>> ab = a.followed_by(b.shifted(2.0), let_go=1.0)
+        >>> ab.starts.tolist(), len(ab.transfers)
+        ([0.0, 1.0, 2.0], 2)
+        """
+        after = self.starts[-1] if let_go is None else float(let_go)
+        if not (self.starts[-1] <= after < then.starts[0]) or (let_go is not None and after == self.starts[-1]):
+            raise ValueError(f"then starts at {then.starts[0]:g} s and let_go = {let_go}: each must come after this schedule's last loop starts "
+                             f"({self.starts[-1]:g} s), let_go before then")
+        last, following = self.systems[-1][0].shape[0], then.systems[0][0].shape[0]
+        if let_go is None:
+            rows, starts, systems, joins = np.empty((0, 3)), [], [], [np.zeros((following, last))]
+        else:
+            # A controller of one idle state that commands nothing holds the gap.
+            measured = 3 * len(self.markers.positions) + 3
+            idle = (np.zeros((1, 1)), np.zeros((1, measured)), np.zeros((3, 1)), np.zeros((3, measured)))
+            rows, starts, systems, joins = self.configurations[-1:], [float(let_go)], [idle], [np.zeros((1, last)), np.zeros((following, 1))]
+        unchecked = [np.nan] * len(systems)
+        # From then's first reference sample on, the markers' reference is then's.
+        kept = self.reference_t < then.reference_t[0]
+        return GainSchedule(self.model, np.vstack([self.configurations, rows, then.configurations]), np.concatenate([self.starts, starts, then.starts]),
+                            [*self.systems, *systems, *then.systems], [*self.transfers, *joins, *then.transfers],
+                            np.concatenate([self.reference_t[kept], then.reference_t]), np.concatenate([self.reference[kept], then.reference]), self.sampling, self.markers,
+                            np.concatenate([self.growth, unchecked, then.growth]), np.concatenate([self.between, unchecked, then.between]), then.half_turn)
+
     def to_record(self) -> dict[str, Any]:
         """The schedule as plain lists, for a plan's JSON file (``docs/planning.md``)."""
         return {

@@ -16,4 +16,5 @@
 - :mod:`.feedback_planner`: plans through what the closed loop holds, with a gain schedule
 - :mod:`.held_search`: the closed-loop atlas's grid as a graph, searched lazily
 - :mod:`.held_walk`: walks in the cube, sampled by the shape's change and timed by its speed
+- :mod:`.transfer`: the top's optimised motion from one steady shape to another where no walk follows the shape
 """
