@@ -3,6 +3,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import rotchain
+from rotchain.robot.trajectory import Trajectory
 
 
 @pytest.fixture(scope="session")
@@ -48,3 +49,11 @@ def first_mode_plan(paper_atlas):
     from rotchain.planning.targets import Mode
 
     return plan(paper_atlas, "rest", Mode(lobes=1), rotchain.Manipulator.paper())
+
+
+def steady_run(model, configuration, seconds):
+    """The controls turning ``model``'s chain steadily at ``configuration`` for
+    ``seconds``, sampled every 10 ms."""
+    s = model.chain.configuration(*configuration)
+    t = np.linspace(0.0, seconds, int(round(100 * seconds)) + 1)
+    return Trajectory(t, np.full_like(t, s.r), np.full_like(t, s.omega), np.full_like(t, s.h))

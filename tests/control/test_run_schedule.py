@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import steady_run
 
 import rotchain
 from rotchain.control.run_schedule import run_schedule
@@ -15,9 +16,7 @@ S = (11.0, 1.0, 0.6)
 
 
 def steady(seconds: float) -> Trajectory:
-    s = MODEL.chain.configuration(*S)
-    t = np.linspace(0.0, seconds, int(round(100 * seconds)) + 1)
-    return Trajectory(t, np.full_like(t, s.r), np.full_like(t, s.omega), np.full_like(t, s.h))
+    return steady_run(MODEL, S, seconds)
 
 
 def test_loops_along_a_run_bring_back_a_chain_kicked_off_it():

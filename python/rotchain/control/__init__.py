@@ -20,6 +20,7 @@ the estimator that rebuilds the state from it, the loop they close, and its file
 - :mod:`.schedule`: loops along a path, the estimate carried from one to the next, schedules joined end to end
 - :mod:`.run_schedule`: loops along a run that is no walk through steady shapes, such as a transfer
 - :mod:`.tracking`: a plan executed with the schedule's loops closed
+- :mod:`.basin`: the start deviations a schedule's loops still bring into the goal
 - :mod:`.tracking_robustness`: its robustness over the uncertainty and against the camera
 - :mod:`.history`: a timed history of controls held with feedback from a time on
 """

@@ -17,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from .._core import ConvergenceError
 from .._checks import choice, count, non_negative, positive, thread_count
@@ -39,11 +39,12 @@ from .schedule import HALF_TURN, GainSchedule, schedule_systems
 
 def track(schedule: GainSchedule, trajectory: Trajectory, *, hold: float = 0.0, start: Sequence[float] | None = None, draw: ModelDraw | None = None,
           links: int | None = None, link_model: str = "rods", output_dt: float = 0.02, seed: int = 0, acceleration: float = ACCELERATION, lost: float = LOST,
-          friction: JointFriction | None = None, sensing: Sampling | None = None) -> HeldRun:
+          friction: JointFriction | None = None, sensing: Sampling | None = None, kick: ArrayLike | None = None) -> HeldRun:
     """Simulates ``trajectory`` and ``hold`` s more at its end with the loop of
     ``schedule`` closed: on its model at ``links`` links (by default its own), or on
     ``draw``'s model (drawn from an uncertainty, its friction added to ``friction``), from
-    the steady shape at ``start`` (by default the schedule's first configuration), the
+    the steady shape at ``start`` (by default the schedule's first configuration) moved by
+    ``kick`` (the nodes' displacements in m, ``(links + 1, 3)``, the ends' rows zero), the
     camera at the rate and latency of ``sensing`` (by default those the loops were
     designed for); the run's ``steady`` is the simulated chain's steady shape at the last configuration, its
     ``omega`` the rotation speed there."""
@@ -52,6 +53,7 @@ def track(schedule: GainSchedule, trajectory: Trajectory, *, hold: float = 0.0, 
     if draw is not None and links is not None:
         raise ValueError("give links (the schedule's chain at another link count) or draw (a model drawn from an uncertainty), not both")
     simulated, run_controls, x0, v0, steady, scale = tracked_setting(schedule, trajectory, draw, None if links is None else count("links", links, 2), start, link_model)
+    x0 = x0 if kick is None else x0 + _kick(kick, x0.shape)
     duration = float(trajectory["t"][-1]) + hold
     friction = draw.friction_with(friction) if draw is not None else friction
     s, camera = schedule, schedule.sampling if sensing is None else sensing
@@ -83,6 +85,16 @@ def tracked_setting(schedule: GainSchedule, trajectory: Trajectory, draw: ModelD
     end = np.array([[turn[0] * run_controls["r"][-1], run_controls["h"][-1]]])
     steady = simulated._core.steady_shapes(np.array([last]), end, link_model == "rods")[0] * turn
     return simulated, run_controls, x0, v0, steady, scale
+
+
+def _kick(kick: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """The start's node displacements, or a ValueError: the ends are where the robot and
+    the fixed end hold them, so only the free nodes move (the run's first step pulls
+    them back onto the links' lengths)."""
+    d = np.asarray(kick, dtype=np.float64)
+    if d.shape != shape or not np.all(np.isfinite(d)) or np.any(d[[0, -1]] != 0.0):
+        raise ValueError(f"kick must be finite node displacements (m) of shape {shape}, the ends' rows zero; got shape {d.shape}")
+    return d
 
 
 def _simulated_configuration(chain: Chain, q: NDArray[np.float64], draw: ModelDraw | None) -> tuple[float, float, float]:
