@@ -1,11 +1,15 @@
 """Transfers: the top's optimised motion between two steady shapes, its controls and its
 miss."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import rotchain
 from rotchain.planning.transfer import BUMPS, TOP_ACCELERATION, _Shooting, optimise_transfer
+from rotchain.robot.trajectory import Trajectory
+from rotchain.simulation.uncertainty import Uncertainty
 
 MODEL = rotchain.LumpedModel(rotchain.Chain(), links=6, mass="rods")
 START, GOAL = (11.0, 1.0, 0.6), (11.5, 1.0, 0.6)
@@ -81,10 +85,21 @@ def test_bad_options_are_refused_by_name(options, match):
         optimise_transfer(MODEL, **kwargs)
 
 
-def test_a_transfer_designed_for_drawn_chains_lands_them_too():
-    import dataclasses
-    from rotchain.simulation.uncertainty import Uncertainty
+def test_a_led_transfer_starts_where_its_lead_leaves_the_chain():
+    # The lead turns the chain 0.2 rad/s faster over 0.5 s, so the transfer starts from a
+    # chain that is not steady; run after the lead, it lands it as designed.
+    a = MODEL.chain.configuration(*START)
+    t = np.linspace(0.0, 0.5, 51)
+    lead = Trajectory(t, np.full_like(t, a.r), a.omega + 0.4 * t, np.full_like(t, a.h))
+    led = optimise_transfer(MODEL, START, GOAL, 1.0, knots=2, generations=2, lead=lead)
+    first = [led.trajectory[k][0] for k in ("r", "omega", "h")]
+    assert np.allclose(first, [lead[k][-1] for k in ("r", "omega", "h")], rtol=1e-12) and led.lead is lead
+    run = rotchain.simulate(MODEL, START, lead.append(led.trajectory), output_dt=0.01, rtol=1e-9, atol=1e-11)
+    miss = np.linalg.norm(run.rotating[-1] - shooting().cases[0].goal, axis=1).max()
+    assert led.miss < 1e-4 and abs(miss - led.miss) < 2e-5
 
+
+def test_a_transfer_designed_for_drawn_chains_lands_them_too():
     draw = dataclasses.replace(Uncertainty.none(), length=(0.98, 0.98)).draw(MODEL, 0, 0)
     alone = optimise_transfer(MODEL, START, GOAL, 1.0, knots=2, generations=2)
     both = optimise_transfer(MODEL, START, GOAL, 1.0, knots=2, generations=2, draws=[draw])
