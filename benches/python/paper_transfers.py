@@ -164,9 +164,9 @@ def main() -> None:
     controls, F = until(history, BOW_FROM).append(run), paper_holds()[-1].configuration
     print(f"{len(loops.starts)} loops, designed in {time.perf_counter() - began:.1f} s; [F]'s hold from {controls['t'][-1]:g} s")
     # The last two are the last loop along the run, checked on no next plant, and [F]'s.
-    own, between = loops.growth[:-1], loops.between[:-2]
-    print(f"  each along the run holds its own plant (growth at most {own.max():.2g} 1/s); {int(np.sum(between > 0))} of {between.size} "
-          f"do not hold the next one's (growth up to {between.max():.3g} 1/s)")
+    own, on_next = loops.growth[:-1], loops.between[:-2]
+    print(f"  each along the run holds its own plant (growth at most {own.max():.2g} 1/s); {int(np.sum(on_next > 0))} of {on_next.size} "
+          f"do not hold the next one's (growth up to {on_next.max():.3g} 1/s)")
     began = time.perf_counter()
     b = basin(loops, run, F, hold=5.0, largest=0.02, steps=5)
     print(f"basin of the run from the steady bow at {BOW_FROM:g} s along its slowest mode: brought back from {1e3 * b.held:.2f} mm, not from "
