@@ -167,7 +167,7 @@ fn linearised(rods: &Rods, state: &State, top: &TopState, work: &mut Work) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::plant::plant;
+    use crate::control::plant::{plant, Plant};
     use crate::kinematics::chain::Chain;
     use crate::lumped::equilibrium::PAPER_STIFFNESS;
     use crate::lumped::masses::Masses;
@@ -182,21 +182,34 @@ mod tests {
         m
     }
 
-    #[test]
-    fn a_run_resting_on_a_steady_shape_has_the_slow_modes_of_that_shape() {
-        // Rods turning steadily on their own steady shape stay on it, so the plant along the
-        // run has the bending modes of the springs' plant at the equilibrium; its
-        // constraints' modes sit at the pull-back rate, where the springs' axial ones lie
-        // far higher.
+    /// Rods of 8 links resting on their steady S at `(11, 1, 0.6)`, turning rigidly: the
+    /// model, the springs' plant at the equilibrium, and the rods' positions and velocities.
+    fn resting_s() -> (LumpedModel, Plant, Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
         let model = LumpedModel::new(Chain::default(), 8, PAPER_STIFFNESS, None).unwrap().with_masses(Masses::Rods);
         let p = model.chain.configuration(11.0, 1.0, 0.6).unwrap();
         let at = plant(&model, &p).unwrap();
         let top = at.equilibrium.positions[model.links];
         let (x, _) = steady::rods(&model, &p, top.x, top.z).unwrap();
         let spin = Vector3::new(0.0, 0.0, at.omega);
-        let v: Vec<_> = x.iter().map(|q| spin.cross(q)).collect();
+        let v = x.iter().map(|q| spin.cross(q)).collect();
+        (model, at, x, v)
+    }
+
+    /// Tolerances tight enough that a run resting on its shape stays there to round-off.
+    fn tight() -> Settings {
+        Settings { rtol: 1e-10, atol: 1e-12, ..Settings::rods(0.1) }
+    }
+
+    #[test]
+    fn a_run_resting_on_a_steady_shape_has_the_slow_modes_of_that_shape() {
+        // Rods turning steadily on their own steady shape stay on it, so the plant along the
+        // run has the bending modes of the springs' plant at the equilibrium; its
+        // constraints' modes sit at the pull-back rate, where the springs' axial ones lie
+        // far higher.
+        let (model, at, x, v) = resting_s();
+        let top = at.equilibrium.positions[model.links];
         let trajectory = Trajectory::turning(top.x, top.z, at.omega, 2.0);
-        let settings = Settings { rtol: 1e-10, atol: 1e-12, ..Settings::rods(0.1) };
+        let settings = tight();
         let along = run_plants(&model, &x, &v, &trajectory, &[0.0, 1.0], &settings).unwrap();
         let n = model.links - 1;
         let bending = slow(&at.a, n, 0.1 * PULL_BACK);
@@ -220,16 +233,11 @@ mod tests {
     fn a_run_whose_top_starts_moving_has_the_same_plant_at_its_start_as_just_after() {
         // The chain steady while its top starts down at 10 mm/s: the plant at 0 s is that
         // of the state the run holds from its first step on, not of the start's velocities.
-        let model = LumpedModel::new(Chain::default(), 8, PAPER_STIFFNESS, None).unwrap().with_masses(Masses::Rods);
-        let p = model.chain.configuration(11.0, 1.0, 0.6).unwrap();
-        let at = plant(&model, &p).unwrap();
+        let (model, at, x, v) = resting_s();
         let top = at.equilibrium.positions[model.links];
-        let (x, _) = steady::rods(&model, &p, top.x, top.z).unwrap();
-        let spin = Vector3::new(0.0, 0.0, at.omega);
-        let v: Vec<_> = x.iter().map(|q| spin.cross(q)).collect();
         let (duration, fall) = (0.1, -0.01);
         let trajectory = Trajectory { h: vec![top.z, top.z + fall * duration], h_dot: vec![fall; 2], ..Trajectory::turning(top.x, top.z, at.omega, duration) };
-        let settings = Settings { rtol: 1e-10, atol: 1e-12, ..Settings::rods(0.1) };
+        let settings = tight();
         let along = run_plants(&model, &x, &v, &trajectory, &[0.0, 1e-3], &settings).unwrap();
         let n = model.links - 1;
         let (start, after) = (slow(&along[0].a, n, 0.1 * PULL_BACK), slow(&along[1].a, n, 0.1 * PULL_BACK));
