@@ -74,18 +74,15 @@ def whole(transfer: Transfer) -> Trajectory:
     return transfer.trajectory if transfer.lead is None else transfer.lead.append(transfer.trajectory)
 
 
-def bow_at(history: Trajectory, t: float) -> tuple[float, float, float]:
-    """The bow (no crossing, one lobe) at the history's controls at ``t`` s."""
-    i = int(round(t / 0.01))
-    bow = next(s for s in MODEL.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (s.crossings, s.lobes) == (0, 1))
-    return bow.Lbar, bow.Tbar, bow.c
+#: The bow (no crossing, one lobe) and the S (one crossing, two lobes), as ``(crossings, lobes)``.
+BOW, S = (0, 1), (1, 2)
 
 
-def s_at(history: Trajectory, t: float) -> tuple[float, float, float]:
-    """The S (one crossing, two lobes) at the history's controls at ``t`` s."""
+def shape_at(history: Trajectory, t: float, kind: tuple[int, int]) -> tuple[float, float, float]:
+    """The configuration of ``kind`` (``BOW`` or ``S``) at the history's controls at ``t`` s."""
     i = int(round(t / 0.01))
-    s = next(s for s in MODEL.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (s.crossings, s.lobes) == (1, 2))
-    return s.Lbar, s.Tbar, s.c
+    q = next(q for q in MODEL.chain.solve_controls(history["r"][i], history["omega"][i], history["h"][i], Tbar_min=1e-4, c_min=1e-4) if (q.crossings, q.lobes) == kind)
+    return q.Lbar, q.Tbar, q.c
 
 
 def designed(history: Trajectory, robust: int = 0) -> tuple[Transfer, Transfer]:
@@ -97,12 +94,12 @@ def designed(history: Trajectory, robust: int = 0) -> tuple[Transfer, Transfer]:
     lead = to_D.append(stay(to_D, DWELL))
     transfers: list[Transfer] = []
     drawn = [Uncertainty(links=(MODEL.links,)).draw(MODEL, 1, k) for k in range(robust)]
-    for name, goal, seconds, draws in (("[D] bow to S", s_at(history, D), JUMP, drawn), ("[E] S to [F] S", paper_holds()[-1].configuration, 5.0, [])):
+    for name, goal, seconds, draws in (("[D] bow to S", shape_at(history, D, S), JUMP, drawn), ("[E] S to [F] S", paper_holds()[-1].configuration, 5.0, [])):
         if transfers:
             jumped = lead.append(transfers[0].trajectory)
             lead = jumped.append(stay(jumped, DWELL)).append(between(history, D, E))
         began = time.perf_counter()
-        t = optimise_transfer(MODEL, bow_at(history, BOW_FROM), goal, seconds, lead=lead, draws=draws)
+        t = optimise_transfer(MODEL, shape_at(history, BOW_FROM, BOW), goal, seconds, lead=lead, draws=draws)
         a = t.amplitudes
         print(f"transfer {name} in {seconds:g} s: designed in {time.perf_counter() - began:.1f} s ({t.evaluations} runs), misses by {1e3 * t.miss:.2f} mm, "
               f"{1e3 * t.speed:.1f} mm/s; bumps up to {1e3 * np.abs(a[0]).max():.1f} mm in r, {np.abs(a[1]).max():.2f} rad/s, {1e3 * np.abs(a[2]).max():.1f} mm in h")
@@ -126,7 +123,7 @@ def left_at(history: Trajectory) -> float:
     at ``BOW_FROM`` s, where the designed run starts."""
     q, to = paper_start(), until(history, BOW_FROM)
     run = rotchain.simulate(MODEL, (q.Lbar, q.Tbar, q.c), to, output_dt=0.01)
-    bow = MODEL._core.steady_shapes(np.array([bow_at(history, BOW_FROM)]), np.array([[to["r"][-1], to["h"][-1]]]), True)[0]
+    bow = MODEL._core.steady_shapes(np.array([shape_at(history, BOW_FROM, BOW)]), np.array([[to["r"][-1], to["h"][-1]]]), True)[0]
     return float(np.linalg.norm(run.rotating[-1] - bow, axis=1).max())
 
 
