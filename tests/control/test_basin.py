@@ -57,6 +57,8 @@ def test_bad_options_are_refused():
     loops, run = gain_schedule(MODEL, [S], [0.0]), steady(1.0)
     with pytest.raises(ValueError, match="largest"):
         basin(loops, run, S, hold=1.0, largest=0.0)
+    with pytest.raises(ValueError, match="hold"):
+        basin(loops, run, S, hold=float("nan"))
     with pytest.raises(ValueError, match="steps"):
         basin(loops, run, S, hold=1.0, steps=-1)
     with pytest.raises(ValueError, match="shape"):

@@ -49,15 +49,19 @@ def test_the_reference_is_the_nominal_runs_markers():
 
 def test_schedules_join_with_the_reference_handed_over():
     a = gain_schedule(MODEL, [S], [0.0])
-    b = gain_schedule(MODEL, [(11.0, 1.05, 0.6)], [0.0]).shifted(2.0)
+    unshifted = gain_schedule(MODEL, [(11.0, 1.05, 0.6)], [0.0])
+    b = unshifted.shifted(2.0)
     joined = a.followed_by(b)
     assert joined.starts.tolist() == [0.0, 2.0] and joined.transfers[0].shape == (b.systems[0][0].shape[0], a.systems[0][0].shape[0])
     assert np.all(np.diff(joined.reference_t) > 0) and np.array_equal(joined.reference[-1], b.reference[-1])
     gap = a.followed_by(b, let_go=1.0)
     assert gap.starts.tolist() == [0.0, 1.0, 2.0] and not np.any(gap.systems[1][2])
-    for let_go, then in ((None, b.shifted(-2.0)), (3.0, b), (0.0, b)):
+    for let_go, then in ((None, unshifted), (3.0, b), (0.0, b)):
         with pytest.raises(ValueError, match="let_go"):
             a.followed_by(then, let_go)
+    for dt in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="dt"):
+            b.shifted(dt)
 
 
 @pytest.mark.parametrize("times", [[], [0.5, 0.2], [-0.1], [0.0, 9.0], [float("nan")]])

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._checks import non_negative
 from .._core import ConvergenceError
 from ..lumped.model import LumpedModel
 from ..stability.atlas_variables import STABILITY_TOLERANCE
@@ -117,8 +118,9 @@ class GainSchedule:
 
     def shifted(self, dt: float) -> GainSchedule:
         """The same loops ``dt`` seconds later: for a schedule designed from a leg's own
-        start, run after what comes before it."""
-        return replace(self, starts=self.starts + float(dt), reference_t=self.reference_t + float(dt))
+        start, run after what comes before it (``dt`` finite, ``>= 0``)."""
+        dt = non_negative("dt", dt)
+        return replace(self, starts=self.starts + dt, reference_t=self.reference_t + dt)
 
     def followed_by(self, then: GainSchedule, let_go: float | None = None) -> GainSchedule:
         """These loops, then ``then``'s from its first start, its estimate starting from
