@@ -15,7 +15,7 @@ from the steady bow at 33 s, leaves the chain
 ``--robust``, the first for as many drawn chains as well, at 20 links and from another
 seed than the judged runs'. Loops along the
 nominal run hold the chain on it from 33 s (one every ``EVERY`` s,
-:func:`~rotchain.control.run_schedule.run_schedule`), then the loop at [F].
+:func:`~rotchain.control.run_schedule.run_schedule`, with ``WEIGHTS``), then the loop at [F].
 Runs at 20 and 40 links and over the default uncertainty, judged by ``settled`` at [F].
 Prints the figures the findings quote (``docs/findings.md``).
 """
@@ -30,6 +30,7 @@ import numpy as np
 import rotchain
 from rotchain._core import ConvergenceError
 from rotchain.control.basin import basin
+from rotchain.control.lqr import Weights
 from rotchain.control.run_schedule import run_schedule
 from rotchain.control.schedule import GainSchedule, gain_schedule
 from rotchain.control.tracking import settled, track, track_ensemble
@@ -45,6 +46,10 @@ DWELL = 3.0
 JUMP = 3.0
 #: The interval (s) between the loops along the run.
 EVERY = 0.05
+#: The loops' weights: the top's vertical deviation costs one unit at 0.2 mm, not 2 mm.
+#: At [D]'s controls the chain has 1.61 mm of slack, and corrections that raise the top
+#: by more pull it taut (docs/findings.md).
+WEIGHTS = Weights(vertical=2e-4)
 #: When the designed run begins and the loops close (s): the chain is 2.4 mm from the bow
 #: then, and lags further behind it later (docs/findings.md).
 BOW_FROM = 33.0
@@ -100,9 +105,10 @@ def designed(history: Trajectory, robust: int = 0) -> tuple[Transfer, Transfer]:
             lead = jumped.append(stay(jumped, DWELL)).append(between(history, D, E))
         began = time.perf_counter()
         t = optimise_transfer(MODEL, shape_at(history, BOW_FROM, BOW), goal, seconds, lead=lead, draws=draws)
-        a = t.amplitudes
+        a, slack = t.amplitudes, MODEL.chain.length - np.hypot(t.trajectory["r"], t.trajectory["h"])
         print(f"transfer {name} in {seconds:g} s: designed in {time.perf_counter() - began:.1f} s ({t.evaluations} runs), misses by {1e3 * t.miss:.2f} mm, "
-              f"{1e3 * t.speed:.1f} mm/s; bumps up to {1e3 * np.abs(a[0]).max():.1f} mm in r, {np.abs(a[1]).max():.2f} rad/s, {1e3 * np.abs(a[2]).max():.1f} mm in h")
+              f"{1e3 * t.speed:.1f} mm/s; bumps up to {1e3 * np.abs(a[0]).max():.1f} mm in r, {np.abs(a[1]).max():.2f} rad/s, {1e3 * np.abs(a[2]).max():.1f} mm in h; "
+              f"slack at least {1e3 * slack.min():.2f} mm (its ends {1e3 * slack[0]:.2f} and {1e3 * slack[-1]:.2f} mm)")
         transfers.append(t)
     return transfers[0], transfers[1]
 
@@ -113,7 +119,7 @@ def loops_along(second: Transfer) -> tuple[Trajectory, GainSchedule]:
     [F] from its end."""
     run = whole(second)
     T = float(run["t"][-1])
-    along = run_schedule(MODEL, second.start, run, np.arange(0.0, T - 1e-9, EVERY))
+    along = run_schedule(MODEL, second.start, run, np.arange(0.0, T - 1e-9, EVERY), weights=WEIGHTS)
     hold_F = gain_schedule(MODEL, [paper_holds()[-1].configuration], [T])
     return run, along.followed_by(hold_F.turned() if second.turned else hold_F)
 

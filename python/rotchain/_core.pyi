@@ -189,7 +189,7 @@ class LumpedModel:
         configurations: _Floats,
         rate: float,
         latency: float,
-        weights: tuple[float, float, float],
+        weights: tuple[float, float, float, float],
         arc_length: Sequence[float],
         noise: tuple[float, float, float],
         check: str,

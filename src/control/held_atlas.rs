@@ -153,7 +153,7 @@ mod tests {
     fn default_design(check: Check, margin: Option<(f64, f64)>) -> LoopDesign {
         LoopDesign {
             sampling: Sampling::new(200.0, 0.01).unwrap(),
-            weights: Weights::new(1e-3, 2e-3, 0.3).unwrap(),
+            weights: Weights::new(1e-3, 2e-3, 0.3, 2e-3).unwrap(),
             arc_length: (1..=5).map(|k| k as f64 / 6.0).collect(),
             noise: Noise::new(2e-4, 1e-5, 0.05).unwrap(),
             check,
@@ -213,6 +213,6 @@ mod tests {
         assert!(matches!(held_sweep(&model, &q, &many), Err(crate::error::Error::InvalidParameter { name: "markers", .. })));
         let out = held_sweep(&model, &q, &default_design(Check::Reduced, None)).unwrap();
         assert!(out[0].is_ok() && matches!(out[1], Err(crate::error::Error::InvalidParameter { name: "c", .. })));
-        assert!(Sampling::new(0.0, 0.01).is_err() && Sampling::new(200.0, -1e-3).is_err() && Weights::new(1e-3, f64::NAN, 0.3).is_err() && Noise::new(2e-4, 0.0, 0.05).is_err());
+        assert!(Sampling::new(0.0, 0.01).is_err() && Sampling::new(200.0, -1e-3).is_err() && Weights::new(1e-3, f64::NAN, 0.3, 2e-3).is_err() && Weights::new(1e-3, 2e-3, 0.3, 0.0).is_err() && Noise::new(2e-4, 0.0, 0.05).is_err());
     }
 }

@@ -1,7 +1,8 @@
 //! The sampled linear-quadratic controller on the reduced plant with the loop's delay taken
 //! in, weights in physical units, as `rotchain.control.lqr`: a mean node deviation of
-//! `node` m, a top `top` m off its point or an acceleration of `acceleration` m/s^2 each
-//! cost one unit; the gain acts on `[r_k, u_{k-1} .. u_{k-d-1}]`.
+//! `node` m, a top `top` m off its point sideways or `vertical` m above or below it, or an
+//! acceleration of `acceleration` m/s^2 each cost one unit; the gain acts on
+//! `[r_k, u_{k-1} .. u_{k-d-1}]`.
 
 use crate::control::controllability::check_reachable;
 use crate::control::plant::Plant;
@@ -18,15 +19,17 @@ pub struct Weights {
     pub node: f64,
     pub top: f64,
     pub acceleration: f64,
+    pub vertical: f64,
 }
 
 impl Weights {
     /// Checked: each weight positive and finite.
-    pub fn new(node: f64, top: f64, acceleration: f64) -> Result<Weights> {
+    pub fn new(node: f64, top: f64, acceleration: f64, vertical: f64) -> Result<Weights> {
         check_open("node", node, 0.0, f64::INFINITY)?;
         check_open("top", top, 0.0, f64::INFINITY)?;
         check_open("acceleration", acceleration, 0.0, f64::INFINITY)?;
-        Ok(Weights { node, top, acceleration })
+        check_open("vertical", vertical, 0.0, f64::INFINITY)?;
+        Ok(Weights { node, top, acceleration, vertical })
     }
 
     /// `(Q, R)` over the reduced state and the input.
@@ -34,8 +37,8 @@ impl Weights {
         let k = reduced.states() - 6;
         let c = reduced.lift.as_ref().submatrix(0, 0, 3 * nodes, reduced.states());
         let mut q = c.transpose() * c * Scale(1.0 / (nodes as f64 * self.node * self.node));
-        for i in 0..3 {
-            q[(k + i, k + i)] += 1.0 / (self.top * self.top);
+        for (i, scale) in [self.top, self.top, self.vertical].into_iter().enumerate() {
+            q[(k + i, k + i)] += 1.0 / (scale * scale);
         }
         let q = (&q + q.transpose()) * Scale(0.5);
         (q, Mat::<f64>::identity(3, 3) * Scale(1.0 / (self.acceleration * self.acceleration)))

@@ -119,7 +119,7 @@ impl PyLumpedModel {
 
     /// The default loop designed and checked at each row `(Lbar, Tbar, c)` of
     /// `configurations`: its sampling (`rate` Hz, `latency` s), `weights` `(node, top,
-    /// acceleration)` (m, m, m/s^2), markers at `arc_length` with `noise` `(markers, top,
+    /// acceleration, vertical)` (m, m, m/s^2, m), markers at `arc_length` with `noise` `(markers, top,
     /// disturbance)` (m, m, m/s^2), checked on the `"full"` or `"reduced"` plant, and with
     /// `margin` `(longest, resolution)` (s) the extra latency each held one survives. Arrays
     /// `growth` (1/s), `input_gain` (s, of the growing mode the top reaches least; infinite
@@ -128,7 +128,7 @@ impl PyLumpedModel {
     /// on `threads` threads (`None`: all).
     #[pyo3(signature = (configurations, rate, latency, weights, arc_length, noise, check, margin=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
-    fn held_sweep<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, rate: f64, latency: f64, weights: (f64, f64, f64), arc_length: Vec<f64>,
+    fn held_sweep<'py>(&self, py: Python<'py>, configurations: PyReadonlyArray2<'py, f64>, rate: f64, latency: f64, weights: (f64, f64, f64, f64), arc_length: Vec<f64>,
                        noise: (f64, f64, f64), check: &str, margin: Option<(f64, f64)>, threads: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
         let check = match check {
             "full" => Check::Full,
@@ -144,7 +144,7 @@ impl PyLumpedModel {
         let out = compute(py, || {
             let design = LoopDesign {
                 sampling: Sampling::new(rate, latency)?,
-                weights: Weights::new(weights.0, weights.1, weights.2)?,
+                weights: Weights::new(weights.0, weights.1, weights.2, weights.3)?,
                 arc_length: arc_length.clone(),
                 noise: Noise::new(noise.0, noise.1, noise.2)?,
                 check,

@@ -8,7 +8,7 @@ import rotchain
 from rotchain.control.feedback import Loop
 from rotchain.control.held_atlas import held_atlas
 from rotchain.control.kalman import DISTURBANCE, TOP_NOISE, kalman
-from rotchain.control.lqr import design
+from rotchain.control.lqr import Weights, design
 from rotchain.control.plant import Plant
 from rotchain.control.sensing import Markers
 
@@ -21,18 +21,19 @@ def model():
     return rotchain.LumpedModel(rotchain.Chain(), links=10, mass="rods")
 
 
-def core_sweep(model, check, margin=None, configurations=CONFIGURATIONS):
+def core_sweep(model, check, margin=None, configurations=CONFIGURATIONS, weights=Weights()):
     m = Markers.even()
-    return model._core.held_sweep(configurations, 200.0, 0.01, (1e-3, 2e-3, 0.3), list(m.positions), (m.noise, TOP_NOISE, DISTURBANCE), check, margin)
+    return model._core.held_sweep(configurations, 200.0, 0.01, weights.values, list(m.positions), (m.noise, TOP_NOISE, DISTURBANCE), check, margin)
 
 
-def test_the_core_loop_is_scipys_loop(model):
+@pytest.mark.parametrize("weights", [Weights(), Weights(vertical=2e-4)])
+def test_the_core_loop_is_scipys_loop(model, weights):
     # The full check's growth is led by the stiff axial modes, whose real parts rounding
     # leaves uncertain by about 1e-5 1/s; beyond that the two must agree closely.
-    core = core_sweep(model, "full")["growth"]
+    core = core_sweep(model, "full", weights=weights)["growth"]
     for q, g in zip(CONFIGURATIONS, core):
         plant = Plant.at(model, *q)
-        reference = Loop(design(plant), kalman(plant)).growth()
+        reference = Loop(design(plant, weights), kalman(plant)).growth()
         assert abs(g - reference) <= max(1e-3 * abs(reference), 2e-6), (q, g, reference)
     assert core[1] > 1e-3  # the bow at (3, 2, 0.3) is lost by both
 
@@ -60,7 +61,9 @@ def test_bad_loops_are_refused_by_name(model):
     with pytest.raises(ValueError, match="check"):
         core_sweep(model, "neither")
     with pytest.raises(ValueError, match="rate"):
-        model._core.held_sweep(CONFIGURATIONS, -1.0, 0.01, (1e-3, 2e-3, 0.3), [0.5], (2e-4, 1e-5, 0.05), "reduced", None)
+        model._core.held_sweep(CONFIGURATIONS, -1.0, 0.01, (1e-3, 2e-3, 0.3, 2e-3), [0.5], (2e-4, 1e-5, 0.05), "reduced", None)
+    with pytest.raises(ValueError, match="vertical"):
+        model._core.held_sweep(CONFIGURATIONS, 200.0, 0.01, (1e-3, 2e-3, 0.3, -1.0), [0.5], (2e-4, 1e-5, 0.05), "reduced", None)
     out = core_sweep(model, "reduced", configurations=np.array([[11.0, 1.0, 1.5]]))
     assert np.isnan(out["growth"][0]) and "c" in out["failures"][0]
     atlas = rotchain.sweep(model, [11.0], [1.0], [0.6], progress=False)

@@ -98,13 +98,32 @@ def test_a_longer_latency_than_designed_for_loses_the_s(s_plant):
 
 
 def test_bad_weights_and_timings_are_refused():
-    for kwargs, name in (({"node": 0.0}, "node"), ({"top": -1.0}, "top"), ({"acceleration": np.inf}, "acceleration")):
+    for kwargs, name in (({"node": 0.0}, "node"), ({"top": -1.0}, "top"), ({"acceleration": np.inf}, "acceleration"), ({"vertical": 0.0}, "vertical")):
         with pytest.raises(ValueError, match=name):
             Weights(**kwargs)
     for kwargs, name in (({"rate": 0.0}, "rate"), ({"rate": np.nan}, "rate"), ({"latency": -1e-3}, "latency"), ({"latency": np.inf}, "latency")):
         with pytest.raises(ValueError, match=name):
             Sampling(**kwargs)
     assert growth(np.diag([0.5, -0.25]), 0.1) == pytest.approx(np.log(0.5) / 0.1)
+
+
+def test_a_smaller_vertical_weight_keeps_the_tops_correction_level(s_plant):
+    # From a deviation along the slowest mode, the continuous loop's top moves up or down
+    # less when its vertical deviation costs more, and sideways about as much.
+    r = reduce(s_plant, 40.0)
+    k, t = r.slow, np.linspace(0.0, 2.0, 401)
+    start = np.zeros(r.A.shape[0])
+    start[0] = 1e-3 / np.abs(r.node_positions()[0][:, 0]).max()
+
+    def top_path(weights: Weights) -> np.ndarray:
+        closed = r.A - r.B @ continuous_gain(r, weights)
+        values, vectors = np.linalg.eig(closed)
+        c = np.linalg.solve(vectors, start)
+        return np.real(vectors[k:k + 3] @ (c[:, None] * np.exp(values[:, None] * t[None, :])))
+
+    level, default = top_path(Weights(vertical=2e-4)), top_path(Weights())
+    assert np.abs(level[2]).max() < 0.3 * np.abs(default[2]).max()
+    assert Weights().vertical == Weights().top and Weights(vertical=2e-4).values[3] == 2e-4
 
 
 def test_the_design_leaves_the_modes_beyond_the_loops_reach_to_the_quasi_static_part(s_plant):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import rotchain
-from rotchain.planning.transfer import BUMPS, TOP_ACCELERATION, _Shooting, optimise_transfer
+from rotchain.planning.transfer import BUMPS, SLACK, TOP_ACCELERATION, _Shooting, optimise_transfer
 from rotchain.robot.trajectory import Trajectory
 from rotchain.simulation.uncertainty import Uncertainty
 
@@ -61,6 +61,30 @@ def test_the_acceleration_budget_is_the_bumps_analytic_peak():
     assert shooting(duration, 1, 0.99 * peak, START).penalties(p)[1] > 0.0
 
 
+def slack(trajectory: Trajectory) -> np.ndarray:
+    """The chain's length beyond the top's distance from the fixed end (m)."""
+    return MODEL.chain.length - np.hypot(trajectory["r"], trajectory["h"])
+
+
+def test_the_slack_penalty_is_the_shortfall_below_the_ends_slack():
+    shot = shooting(knots=1)
+    ends = min(slack(shot.trajectory(np.zeros(3)))[[0, -1]])
+    # The plain step keeps the top nearer the fixed end than its ends: no penalty.
+    assert shot.penalties(np.zeros(3))[2] == 0.0
+    up, down = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
+    short = np.maximum(ends - slack(shot.trajectory(up)), 0.0)
+    assert short.max() > 1e-3
+    assert shot.penalties(up)[2] == pytest.approx(np.sqrt(np.mean(short**2)) / SLACK, rel=1e-12)
+    assert shot.penalties(down)[2] == 0.0
+
+
+def test_a_slack_given_replaces_the_ends():
+    up = np.array([0.0, 0.0, 1.0])
+    loose = _Shooting(MODEL, START, GOAL, 1.0, 1, BUMPS, rotchain.Manipulator(), TOP_ACCELERATION, slack=0.0)
+    assert loose.slack == 0.0 and loose.penalties(up)[2] == 0.0
+    assert shooting(knots=1).penalties(up)[2] > 0.0
+
+
 def test_a_goal_across_the_axis_is_held_turned():
     bow, s_shape = (12.130479070652495, 9.981968833089104, 0.15385599798209815), (12.130479070652495, 0.2510984475822575, 0.5321387270589583)
     shot = _Shooting(MODEL, bow, s_shape, 1.0, 1, BUMPS, rotchain.Manipulator(), TOP_ACCELERATION)
@@ -78,6 +102,7 @@ def test_a_goal_across_the_axis_is_held_turned():
     ({"acceleration": float("nan")}, "acceleration"),
     ({"start": (11.0, 1.0)}, "start"),
     ({"goal": (11.0, float("nan"), 0.6)}, "goal"),
+    ({"slack": -1e-3}, "slack"),
 ])
 def test_bad_options_are_refused_by_name(options, match):
     kwargs = {"start": START, "goal": GOAL, "duration": 1.0, **options}

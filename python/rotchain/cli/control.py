@@ -37,6 +37,7 @@ def options(p: argparse.ArgumentParser) -> None:
     w = p.add_argument_group("weights: what costs one unit")
     w.add_argument("--node", type=POSITIVE, default=Weights.node, help="a mean node deviation (m)")
     w.add_argument("--top", type=POSITIVE, default=Weights.top, help="the top's deviation from its steady point (m)")
+    w.add_argument("--vertical", type=POSITIVE, help="the top's vertical deviation (m; default: as --top)")
     w.add_argument("--acceleration", type=POSITIVE, default=Weights.acceleration, help="the top's acceleration (m/s^2)")
     p.add_argument("--friction", type=Ranged(float, 0, 1), default=0.0, metavar="SHARE",
                    help="friction between the links of the model designed on, as a share of the default uncertainty's largest (default none)")
@@ -65,7 +66,7 @@ def _over_atlas(args: argparse.Namespace) -> int:
 
     output = args.output or "closed_loop_atlas.h5"
     held = held_atlas(Atlas.load(args.atlas), args.links or LINKS, Sampling(args.rate, args.latency), Markers.even(args.markers, args.noise),
-                      Weights(args.node, args.top, args.acceleration), args.disturbance, margins=args.margins, progress=not args.quiet)
+                      Weights(args.node, args.top, args.acceleration, args.vertical), args.disturbance, margins=args.margins, progress=not args.quiet)
     held.save(output)
     meta = held.metadata["closed_loop"]
     print(f"{held.summary()}\nclosed loop: {meta['seconds']:.1f} s, loops designed on {meta['links']} links, {meta['failed']} configurations without one\nwritten: {output}")
@@ -98,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     q = m.chain.configuration(args.Lbar, args.Tbar, args.c)
     sampling = Sampling(args.rate, args.latency)
     plant = Plant.at(m, args.Lbar, args.Tbar, args.c)
-    controller = design(plant, Weights(args.node, args.top, args.acceleration), sampling)
+    controller = design(plant, Weights(args.node, args.top, args.acceleration, args.vertical), sampling)
     markers = Markers.even(args.markers, args.noise)
     loop = Loop(controller, kalman(plant, markers, sampling, args.disturbance))
     print(f"{q}\n{m.links} links ({m.mass}); open loop lambda_max {m.lambda_max(args.Lbar, args.Tbar, args.c):.4g} 1/s")

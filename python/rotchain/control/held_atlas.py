@@ -69,7 +69,7 @@ def held_atlas(atlas: Atlas, links: int = LINKS, sampling: Sampling = Sampling()
     parts, threads = [], thread_count(threads)
     with tqdm(total=len(configurations), disable=not progress, desc="closed-loop atlas", unit="configuration") as bar:
         for chunk in np.array_split(configurations, max(1, -(-len(configurations) // _CHUNK))):
-            parts.append(model._core.held_sweep(chunk, sampling.rate, sampling.latency, (weights.node, weights.top, weights.acceleration), list(markers.positions),
+            parts.append(model._core.held_sweep(chunk, sampling.rate, sampling.latency, weights.values, list(markers.positions),
                                                 (markers.noise, TOP_NOISE, disturbance), check, (LONGEST, RESOLUTION) if margins else None, threads))
             bar.update(len(chunk))
     growth, margin, gain = (np.concatenate([p[k] for p in parts]).reshape(atlas.shape) for k in ("growth", "margin", "input_gain"))
@@ -81,7 +81,7 @@ def loop_settings(record: dict[str, Any]) -> tuple[Sampling, Markers, Weights, f
     """The sampling, markers, weights and disturbance (m/s^2) of the loops whose record
     (``metadata["closed_loop"]`` of a closed-loop atlas) is ``record``."""
     w = record["weights"]
-    return (Sampling(record["rate"], record["latency"]), Markers(tuple(record["markers"]), record["noise"]), Weights(w["node"], w["top"], w["acceleration"]),
+    return (Sampling(record["rate"], record["latency"]), Markers(tuple(record["markers"]), record["noise"]), Weights(w["node"], w["top"], w["acceleration"], w.get("vertical")),
             float(record["disturbance"]))
 
 
@@ -89,6 +89,6 @@ def _record(model: LumpedModel, sampling: Sampling, markers: Markers, weights: W
             failures: list[str], seconds: float) -> dict[str, Any]:
     """How the loops were made, for the atlas's metadata."""
     return {"links": model.links, "mass": model.mass, "rate": sampling.rate, "latency": sampling.latency, "markers": list(markers.positions),
-            "noise": markers.noise, "top_noise": TOP_NOISE, "disturbance": disturbance, "weights": {"node": weights.node, "top": weights.top, "acceleration": weights.acceleration},
+            "noise": markers.noise, "top_noise": TOP_NOISE, "disturbance": disturbance, "weights": {"node": weights.node, "top": weights.top, "acceleration": weights.acceleration, "vertical": weights.vertical},
             "check": check, "margins": {"longest": LONGEST, "resolution": RESOLUTION} if margins else None, "failed": len(failures),
             "first_failure": failures[0] if failures else None, "seconds": seconds}

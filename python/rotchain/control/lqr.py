@@ -3,8 +3,9 @@ state to the top's acceleration, designed on the reduced plant (:mod:`.reduction
 weights in physical units, continuous or sampled with the loop's delay taken in.
 
 The cost weighs the mean square node deviation against ``node`` (m), the top's deviation
-from its steady point against ``top`` (m) and its acceleration against ``acceleration``
-(m/s^2): a deviation or an acceleration of that size costs one unit. The sampled design
+from its steady point against ``top`` (m; vertically against ``vertical``) and its
+acceleration against ``acceleration`` (m/s^2): a deviation or an acceleration of that
+size costs one unit. The sampled design
 acts on ``[r_k, u_{k-1} .. u_{k-d-1}]``: the reduced state and the commands still on
 their way, which the controller knows since it sent them.
 """
@@ -28,24 +29,38 @@ from .sampled import Sampling, delay_margin, growth, sampled
 class Weights:
     """What the cost weighs (SI units): a mean node deviation of ``node`` m, a top
     ``top`` m off its steady point, or a top acceleration of ``acceleration`` m/s^2 each
-    cost one unit. The defaults are gentle: a millimetre of the chain's shape is worth
-    0.3 m/s^2 of the top, well below the 5 to 6 m/s^2 of centripetal acceleration along the
-    paper's estimated envelope of its robot (docs/control.md)."""
+    cost one unit; the top's vertical deviation costs one at ``vertical`` m (by default
+    ``top``). The defaults are gentle: a millimetre of the chain's shape is worth 0.3
+    m/s^2 of the top, well below the 5 to 6 m/s^2 of centripetal acceleration along the
+    paper's estimated envelope of its robot (docs/control.md). A smaller ``vertical``
+    keeps the top's corrections within a nearly straight chain's slack: raised by more
+    than that, the top pulls the chain taut.
+
+    >>> Weights(vertical=2e-4).values
+    (0.001, 0.002, 0.3, 0.0002)
+    """
 
     node: float = 1e-3
     top: float = 2e-3
     acceleration: float = 0.3
+    vertical: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("node", "top", "acceleration"):
             positive(name, getattr(self, name))
+        object.__setattr__(self, "vertical", self.top if self.vertical is None else positive("vertical", self.vertical))
+
+    @property
+    def values(self) -> tuple[float, float, float, float]:
+        """``(node, top, acceleration, vertical)``, as the core takes them."""
+        return self.node, self.top, self.acceleration, float(self.top if self.vertical is None else self.vertical)
 
     def matrices(self, reduced: ReducedPlant) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(Q, R)`` over the reduced state and the input."""
         C, _ = reduced.node_positions()
         k = reduced.slow
         Q = C.T @ C / (reduced.plant.nodes * self.node**2)
-        Q[k:k + 3, k:k + 3] += np.eye(3) / self.top**2
+        Q[k:k + 3, k:k + 3] += np.diag(np.array([self.top, self.top, self.values[3]]) ** -2.0)
         return 0.5 * (Q + Q.T), np.eye(3) / self.acceleration**2
 
 

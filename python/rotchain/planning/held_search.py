@@ -127,6 +127,6 @@ def loop_growth(atlas: Atlas, model: LumpedModel, configurations: NDArray[np.flo
     where none could be designed), on ``model``."""
     record = atlas.metadata["closed_loop"]
     sampling, markers, w, disturbance = loop_settings(record)
-    out = model._core.held_sweep(np.ascontiguousarray(configurations), sampling.rate, sampling.latency, (w.node, w.top, w.acceleration), list(markers.positions),
+    out = model._core.held_sweep(np.ascontiguousarray(configurations), sampling.rate, sampling.latency, w.values, list(markers.positions),
                                  (markers.noise, record["top_noise"], disturbance), record["check"], None, threads)
     return np.asarray(out["growth"])

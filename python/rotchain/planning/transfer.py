@@ -7,7 +7,9 @@ per control, ``sin^2(pi s) cos(k pi s)`` for ``k = 0 .. knots - 1`` (``s`` the t
 the duration), each vanishing with its rate at both ends, so that the top starts and ends
 steady. The bumps' amplitudes minimise the chain's miss at the end: its nodes' distance
 from the goal's steady shape, in :data:`POSITION`, and their speed in the rotating frame,
-in :data:`SPEED`; the robot's envelope and the top's acceleration budget are penalties.
+in :data:`SPEED`; the robot's envelope, the top's acceleration budget and the chain's
+slack (the top no nearer to pulling the chain taut than at the transfer's ends, where
+the loops' corrections need room: docs/planning.md) are penalties.
 The miss has many minima over the amplitudes (a stable start pulls the chain back from
 small bumps, so the gradient at no bumps is nearly nothing): a differential evolution over
 the bounded amplitudes finds the basin, and a least-squares polish lands in it.
@@ -25,7 +27,7 @@ import scipy.optimize
 import scipy.stats
 from numpy.typing import NDArray
 
-from .._checks import count, positive, thread_count
+from .._checks import count, non_negative, positive, thread_count
 from .._core import ConvergenceError
 from ..lumped.model import LumpedModel
 from ..robot.end_effector import trajectory_columns
@@ -44,6 +46,9 @@ SPEED = 2e-2
 #: The top's acceleration (m/s^2) the transfer may add to its circling, below the loops' correction limit
 #: (:data:`rotchain.control.tracking.ACCELERATION`) so that feedback keeps a share.
 TOP_ACCELERATION = 3.0
+#: A shortfall of the chain's slack (m) along the transfer that costs as much as a node a
+#: millimetre off the goal at the end: the slack is a hard limit, kept as a steep penalty.
+SLACK = 1e-6
 #: The largest amplitude of one bump of ``r`` (m), ``omega`` (rad/s) and ``h`` (m).
 BUMPS = (0.02, 2.0, 0.005)
 #: The differential evolution's population per amplitude.
@@ -143,7 +148,7 @@ class _Shooting:
     given, then along the controls of some bumps, and their misses at the end."""
 
     def __init__(self, model: LumpedModel, start: Coordinates, goal: Coordinates, duration: float, knots: int, bumps: Sequence[float],
-                 robot: Manipulator, acceleration: float, lead: Trajectory | None = None, draws: Sequence[ModelDraw] = ()) -> None:
+                 robot: Manipulator, acceleration: float, lead: Trajectory | None = None, draws: Sequence[ModelDraw] = (), slack: float | None = None) -> None:
         a, b = model.chain.configuration(*start), model.chain.configuration(*goal)
         begin = np.array(a.signed_controls if lead is None else [lead[k][-1] for k in ("r", "omega", "h")])
         self.turned = bool(begin[0] * b.r < 0)
@@ -152,7 +157,8 @@ class _Shooting:
         s = self.t / duration
         self.base, self.bumps = _step(s), _basis(s, knots)
         self.duration, self.knots, self.scale = duration, knots, np.asarray(bumps, dtype=float)
-        self.robot, self.acceleration = robot, acceleration
+        self.robot, self.acceleration, self.length = robot, acceleration, model.chain.length
+        self.slack = float(min(self.length - np.hypot(e[0], e[2]) for e in self.ends)) if slack is None else slack
         first = self.trajectory(np.zeros(3 * knots))
         self.cases = [_Case(model, a, b, lead, first, self.turned, d) for d in (None, *draws)]
 
@@ -172,12 +178,14 @@ class _Shooting:
 
     def penalties(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """How far the controls leave the robot's envelope (the share of samples outside
-        it) and the top's acceleration beyond circling steadily at its controls exceeds its
-        budget (root mean square, relative)."""
+        it), the top's acceleration beyond circling steadily at its controls exceeds its
+        budget (root mean square, relative), and the chain's slack falls short of
+        ``slack`` (root mean square, in :data:`SLACK`)."""
         (r, w, h), (dr, dw, dh), (ddr, _, ddh) = self._controls(p)
         top = np.sqrt(ddr**2 + (r * dw + 2 * dr * w) ** 2 + ddh**2)
         over = np.maximum(top / self.acceleration - 1.0, 0.0)
-        return np.array([FAILED * np.mean(~self.robot.feasible(r, w, h)), 100.0 * np.sqrt(np.mean(over**2))])
+        short = np.maximum(self.slack - (self.length - np.hypot(r, h)), 0.0)
+        return np.array([FAILED * np.mean(~self.robot.feasible(r, w, h)), 100.0 * np.sqrt(np.mean(over**2)), np.sqrt(np.mean(short**2)) / SLACK])
 
     def residual(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every chain's miss at the end, scaled, and the penalties."""
@@ -197,7 +205,7 @@ class _Shooting:
 def optimise_transfer(model: LumpedModel, start: Sequence[float], goal: Sequence[float], duration: float, *, knots: int = 4,
                       bumps: Sequence[float] = BUMPS, robot: Manipulator = Manipulator(), acceleration: float = TOP_ACCELERATION,
                       generations: int = 40, seed: int = 0, threads: int | None = None, lead: Trajectory | None = None,
-                      draws: Sequence[ModelDraw] = ()) -> Transfer:
+                      draws: Sequence[ModelDraw] = (), slack: float | None = None) -> Transfer:
     """The transfer of ``model``'s chain from its steady shape at ``start`` (or, with a
     ``lead``, from where the chain is at the end of those controls, followed from that
     shape) to the one at ``goal`` (``(Lbar, Tbar, c)``) in ``duration`` s that misses the
@@ -207,7 +215,9 @@ def optimise_transfer(model: LumpedModel, start: Sequence[float], goal: Sequence
     rad/s, ``h`` m), found by a differential evolution of ``generations`` generations
     (from ``seed``, its runs on ``threads`` threads) and polished by least squares; the
     controls within ``robot``'s envelope and the top's acceleration within
-    ``acceleration`` (m/s^2), as penalties. The robot keeps the start's side of the axis:
+    ``acceleration`` (m/s^2) and the chain's slack, the length it has beyond the top's
+    distance from the fixed end, at least ``slack`` (m; by default the smaller of the
+    transfer's ends'), as penalties. The robot keeps the start's side of the axis:
     a goal whose top lies on the other side is held turned half a turn. The transfer's
     trajectory starts at its own time 0, after the lead.
 
@@ -222,7 +232,7 @@ def optimise_transfer(model: LumpedModel, start: Sequence[float], goal: Sequence
     if len(bumps) != 3 or not all(np.isfinite(b) and b >= 0 for b in bumps):
         raise ValueError(f"bumps = {tuple(bumps)!r} must be three amplitudes (r m, omega rad/s, h m) in [0, inf)")
     a, b = _coordinates("start", start), _coordinates("goal", goal)
-    shot = _Shooting(model, a, b, duration, knots, bumps, robot, acceleration, lead, draws)
+    shot = _Shooting(model, a, b, duration, knots, bumps, robot, acceleration, lead, draws, None if slack is None else non_negative("slack", slack))
     # The plain step (no bumps) is among the first generation, so the search does no worse.
     first = 2.0 * scipy.stats.qmc.LatinHypercube(3 * knots, seed=seed).random(POPULATION * 3 * knots) - 1.0
     first[0] = 0.0
