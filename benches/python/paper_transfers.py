@@ -105,7 +105,7 @@ def designed(history: Trajectory, robust: int = 0) -> tuple[Transfer, Transfer]:
             lead = jumped.append(stay(jumped, DWELL)).append(between(history, D, E))
         began = time.perf_counter()
         t = optimise_transfer(MODEL, shape_at(history, BOW_FROM, BOW), goal, seconds, lead=lead, draws=draws)
-        a, slack = t.amplitudes, MODEL.chain.length - np.hypot(t.trajectory["r"], t.trajectory["h"])
+        a, slack = t.amplitudes, MODEL.chain.slack(t.trajectory["r"], t.trajectory["h"])
         print(f"transfer {name} in {seconds:g} s: designed in {time.perf_counter() - began:.1f} s ({t.evaluations} runs), misses by {1e3 * t.miss:.2f} mm, "
               f"{1e3 * t.speed:.1f} mm/s; bumps up to {1e3 * np.abs(a[0]).max():.1f} mm in r, {np.abs(a[1]).max():.2f} rad/s, {1e3 * np.abs(a[2]).max():.1f} mm in h; "
               f"slack at least {1e3 * slack.min():.2f} mm (its ends {1e3 * slack[0]:.2f} and {1e3 * slack[-1]:.2f} mm)")

@@ -102,3 +102,10 @@ def test_vectorised_forward_releases_the_gil(chain):
     inside = [t for t in ticks if span["start"] + 0.05 < t < span["end"] - 0.05]
     assert span["end"] - span["start"] > 0.2
     assert len(inside) > 1000
+
+
+def test_the_slack_is_the_length_beyond_the_tops_reach():
+    chain = rotchain.Chain()
+    # A top at the chain's full length from the fixed end, straight up or along a 3-4-5
+    # triangle, leaves no slack; one 2 cm nearer leaves 2 cm.
+    assert np.allclose(chain.slack([0.0, 0.3, 0.0], [0.5, 0.4, 0.48]), [0.0, 0.0, 0.02], atol=1e-15)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import rotchain
-from rotchain.planning.transfer import BUMPS, SLACK, TOP_ACCELERATION, _Shooting, optimise_transfer
+from rotchain.planning.transfer import BUMPS, SHORTFALL, TOP_ACCELERATION, _Shooting, optimise_transfer
 from rotchain.robot.trajectory import Trajectory
 from rotchain.simulation.uncertainty import Uncertainty
 
@@ -61,20 +61,20 @@ def test_the_acceleration_budget_is_the_bumps_analytic_peak():
     assert shooting(duration, 1, 0.99 * peak, START).penalties(p)[1] > 0.0
 
 
-def slack(trajectory: Trajectory) -> np.ndarray:
-    """The chain's length beyond the top's distance from the fixed end (m)."""
-    return MODEL.chain.length - np.hypot(trajectory["r"], trajectory["h"])
-
-
 def test_the_slack_penalty_is_the_shortfall_below_the_ends_slack():
     shot = shooting(knots=1)
-    ends = min(slack(shot.trajectory(np.zeros(3)))[[0, -1]])
+
+    def slack(p: np.ndarray) -> np.ndarray:
+        controls = shot.trajectory(p)
+        return MODEL.chain.slack(controls["r"], controls["h"])
+
+    ends = min(slack(np.zeros(3))[[0, -1]])
     # The plain step keeps the top nearer the fixed end than its ends: no penalty.
     assert shot.penalties(np.zeros(3))[2] == 0.0
     up, down = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])
-    short = np.maximum(ends - slack(shot.trajectory(up)), 0.0)
+    short = np.maximum(ends - slack(up), 0.0)
     assert short.max() > 1e-3
-    assert shot.penalties(up)[2] == pytest.approx(np.sqrt(np.mean(short**2)) / SLACK, rel=1e-12)
+    assert shot.penalties(up)[2] == pytest.approx(np.sqrt(np.mean(short**2)) / SHORTFALL, rel=1e-12)
     assert shot.penalties(down)[2] == 0.0
 
 

@@ -13,6 +13,7 @@ their way, which the controller knows since it sent them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import scipy.linalg
@@ -53,15 +54,16 @@ class Weights:
     @property
     def values(self) -> tuple[float, float, float, float]:
         """``(node, top, acceleration, vertical)``, as the core takes them."""
-        return self.node, self.top, self.acceleration, float(self.top if self.vertical is None else self.vertical)
+        return self.node, self.top, self.acceleration, cast(float, self.vertical)
 
     def matrices(self, reduced: ReducedPlant) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(Q, R)`` over the reduced state and the input."""
+        node, top, acceleration, vertical = self.values
         C, _ = reduced.node_positions()
         k = reduced.slow
-        Q = C.T @ C / (reduced.plant.nodes * self.node**2)
-        Q[k:k + 3, k:k + 3] += np.diag(np.array([self.top, self.top, self.values[3]]) ** -2.0)
-        return 0.5 * (Q + Q.T), np.eye(3) / self.acceleration**2
+        Q = C.T @ C / (reduced.plant.nodes * node**2)
+        Q[k:k + 3, k:k + 3] += np.diag(np.array([top, top, vertical]) ** -2.0)
+        return 0.5 * (Q + Q.T), np.eye(3) / acceleration**2
 
 
 @dataclass(frozen=True)

@@ -99,6 +99,16 @@ class Chain:
         """``L omega^2 / g`` for a rotation speed ``omega`` (rad/s)."""
         return self._core.lbar(float(omega))
 
+    def slack(self, r: ArrayLike, h: ArrayLike) -> NDArray[np.float64]:
+        """The chain's length beyond the top's distance from the fixed end (m), the top at
+        radius ``r`` and height ``h`` (m): how far the top may move away before the chain
+        is taut.
+
+        >>> round(float(Chain().slack(0.03, 0.48)), 6)
+        0.019063
+        """
+        return np.asarray(self.length - np.hypot(np.asarray(r, dtype=np.float64), np.asarray(h, dtype=np.float64)))
+
     def configuration(self, Lbar: float, Tbar: float, c: float, n_points: int = 201, rtol: float = 1e-10, atol: float = 1e-12) -> Configuration:
         """The steady configuration at ``(Lbar, Tbar, c)`` of the cube.
 

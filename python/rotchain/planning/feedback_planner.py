@@ -79,7 +79,7 @@ def plan_with_feedback(atlas: Atlas, start: Target, goal: Target, robot: Manipul
     hold, speed, acceleration, step = non_negative("hold", hold), positive("speed", speed), positive("acceleration", acceleration), positive("step", step)
     began = time.perf_counter()
     model = LumpedModel.from_metadata(atlas.metadata).with_links(count("links", links, 2))
-    feasible = atlas.feasible(robot) & (model.chain.length - np.hypot(atlas.data["r"], atlas.data["h"]) >= SLACK)
+    feasible = atlas.feasible(robot) & (model.chain.slack(atlas.data["r"], atlas.data["h"]) >= SLACK)
     held = (atlas.held | atlas.stable) & feasible
     starts = resolve(atlas, model.chain, start, atlas.stable & feasible, "start")
     stages = [_goal_nodes(atlas, model, g, held) for g in [*via, goal]]

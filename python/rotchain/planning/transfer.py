@@ -48,7 +48,7 @@ SPEED = 2e-2
 TOP_ACCELERATION = 3.0
 #: A shortfall of the chain's slack (m) along the transfer that costs as much as a node a
 #: millimetre off the goal at the end: the slack is a hard limit, kept as a steep penalty.
-SLACK = 1e-6
+SHORTFALL = 1e-6
 #: The largest amplitude of one bump of ``r`` (m), ``omega`` (rad/s) and ``h`` (m).
 BUMPS = (0.02, 2.0, 0.005)
 #: The differential evolution's population per amplitude.
@@ -157,8 +157,8 @@ class _Shooting:
         s = self.t / duration
         self.base, self.bumps = _step(s), _basis(s, knots)
         self.duration, self.knots, self.scale = duration, knots, np.asarray(bumps, dtype=float)
-        self.robot, self.acceleration, self.length = robot, acceleration, model.chain.length
-        self.slack = float(min(self.length - np.hypot(e[0], e[2]) for e in self.ends)) if slack is None else slack
+        self.robot, self.acceleration, self.chain = robot, acceleration, model.chain
+        self.slack = float(self.chain.slack(self.ends[:, 0], self.ends[:, 2]).min()) if slack is None else slack
         first = self.trajectory(np.zeros(3 * knots))
         self.cases = [_Case(model, a, b, lead, first, self.turned, d) for d in (None, *draws)]
 
@@ -180,12 +180,12 @@ class _Shooting:
         """How far the controls leave the robot's envelope (the share of samples outside
         it), the top's acceleration beyond circling steadily at its controls exceeds its
         budget (root mean square, relative), and the chain's slack falls short of
-        ``slack`` (root mean square, in :data:`SLACK`)."""
+        ``slack`` (root mean square, in :data:`SHORTFALL`)."""
         (r, w, h), (dr, dw, dh), (ddr, _, ddh) = self._controls(p)
         top = np.sqrt(ddr**2 + (r * dw + 2 * dr * w) ** 2 + ddh**2)
         over = np.maximum(top / self.acceleration - 1.0, 0.0)
-        short = np.maximum(self.slack - (self.length - np.hypot(r, h)), 0.0)
-        return np.array([FAILED * np.mean(~self.robot.feasible(r, w, h)), 100.0 * np.sqrt(np.mean(over**2)), np.sqrt(np.mean(short**2)) / SLACK])
+        short = np.maximum(self.slack - self.chain.slack(r, h), 0.0)
+        return np.array([FAILED * np.mean(~self.robot.feasible(r, w, h)), 100.0 * np.sqrt(np.mean(over**2)), np.sqrt(np.mean(short**2)) / SHORTFALL])
 
     def residual(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """Every chain's miss at the end, scaled, and the penalties."""
